@@ -1,0 +1,1 @@
+//! Profile file formats (SIMPACK, MiniProf, plain two-column).
