@@ -1,5 +1,5 @@
 //! Library side of `wearcore-cli`: profile file formats, the command implementations and their
 //! machine-readable output. The binary (`src/main.rs`) only parses arguments and reports errors.
 
-pub mod formats;
 pub mod commands;
+pub mod formats;

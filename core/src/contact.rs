@@ -1,1 +1,1163 @@
-//! (module under construction)
+//! Wheel–rail contact-point detection: rigid (every local minimum of the gap) and flexible
+//! (a Winkler foundation that places each patch at its pressure-weighted centroid).
+//!
+//! This is the "contact-point detection program" of the source thesis (method.md §2), which
+//! the modified wear method runs on the worn profile at every simplified wear step.
+//!
+//! # Geometry
+//! Frames and signs are those of `docs/conventions.md`. Each side is treated in its own
+//! *side frame*: lateral `Y'` toward that side's field side, `z` up. A wheelset pose
+//! (lateral displacement `y`, roll `φ`, vertical position `h` of the axle relative to its nominal
+//! height `r0` above the top of rail) becomes the side pose `(y_s, φ_s) = (±y, ±φ)` (+ for left).
+//! With `D` the half spacing of the running circles, the wheel-profile point `(s, z_w(s))`
+//! (lowest generatrix of the wheel, `Z_w = z_w − r0` below the axle) lies at
+//!
+//! ```text
+//! Y'(s) = y_s + (D + s) cos φ_s − Z_w(s) sin φ_s
+//! Z(s)  = h + r0 + (D + s) sin φ_s + Z_w(s) cos φ_s          (yaw neglected, as GENSYS KPF)
+//! ```
+//!
+//! and above the rail-profile coordinate `u(s) = Y'(s) − g/2 + y_gauge` (gauge points at ±g/2).
+//! The vertical gap is `g(s) = Z(s) − (z_r(u(s)) − z_top)`.
+//!
+//! # Rigid detection
+//! `g` is evaluated on the wheel profile's knots (resample the wheel uniformly to choose the
+//! grid). Contact candidates are the local minima (sign change of `dg/ds` between neighbouring
+//! knots), refined to sub-grid precision by Newton's method on `g'(s) = 0` with the analytic
+//! spline derivatives. The roll `φ` of the rigid wheelset is the root of
+//! `min g_left(φ) − min g_right(φ) = 0` (secant iteration on the refined candidates, then a full
+//! rescan), and `h` makes both minima zero. Every candidate whose gap is within
+//! [`DetectionParams::separation`] of the wheel's minimum is reported (tread + flange, or the two
+//! tread points of a contact jump).
+//!
+//! # Flexible (Winkler) detection
+//! The wheel is pressed a further vertical approach `δ` into the rail. On the strip at `s` the
+//! normal interpenetration is `d(s) = (δ − g(s)) cos γ(s)` (γ the local rail slope angle), the
+//! pressure on the strip's centre line `p = k d`, and over the strip's longitudinal extent
+//! (`x² A(s) ≤ d`, `A = cos γ/(2r)`) the Winkler layer carries the line load
+//! `q(s) = (4/3) k d^{3/2} / √A` per unit surface length. `δ` is found such that the
+//! patches carry the wheel's normal load; each connected interpenetration region is one patch,
+//! located at the `q`-weighted centroid, with the integrated load.
+//!
+//! **Calibration of `k`.** For an elliptic-paraboloid gap `A x² + B t²` the Winkler load is
+//! `F = k π d0² / (2 √(AB))` at approach `d0`; requiring `d0 = δ_Hertz(N)` for the wheel's load
+//! `N` at its deepest rigid candidate gives `k = 2 N √(A B) / (π δ_H²)`. A single Hertzian contact
+//! therefore gets exactly the Hertz approach (up to the grid quadrature and the departure of the
+//! real profiles from quadratics), and several contacts share the load by their geometry.
+//! `k ∝ N^{-1/3}`: the calibration is per wheel and per load.
+
+use crate::hertz::{self, HertzLimits, Material};
+use crate::math;
+use crate::profile::{Profile, ProfileError};
+use crate::wheelset::{Side, TrackGeometry, WheelsetGeometry};
+
+/// Maximum number of contact points reported per wheel.
+pub const MAX_CONTACTS: usize = 4;
+/// Maximum number of local-minimum candidates examined per wheel.
+const MAX_CANDIDATES: usize = 16;
+
+/// Errors of the contact module.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ContactError {
+    /// A profile operation failed.
+    Profile(ProfileError),
+    /// The rail profile has no gauge point at the gauge depth on its gauge side.
+    NoGaugePoint,
+    /// A geometric or material parameter is invalid.
+    InvalidParameter,
+    /// The normal load is negative or not finite.
+    InvalidLoad,
+    /// The wheelset position is not finite.
+    InvalidPosition,
+    /// The Hertz calibration of the Winkler stiffness failed.
+    Hertz(hertz::HertzError),
+    /// An iteration did not converge.
+    NoConvergence,
+}
+
+impl core::fmt::Display for ContactError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ContactError::Profile(e) => write!(f, "profile: {e}"),
+            ContactError::NoGaugePoint => {
+                write!(f, "rail profile has no gauge point at the gauge depth")
+            }
+            ContactError::InvalidParameter => write!(f, "invalid contact parameter"),
+            ContactError::InvalidLoad => write!(f, "normal load must be finite and >= 0"),
+            ContactError::InvalidPosition => write!(f, "wheelset position is not finite"),
+            ContactError::Hertz(e) => write!(f, "Hertz calibration: {e}"),
+            ContactError::NoConvergence => write!(f, "contact iteration did not converge"),
+        }
+    }
+}
+
+impl From<ProfileError> for ContactError {
+    fn from(e: ProfileError) -> Self {
+        ContactError::Profile(e)
+    }
+}
+
+impl From<hertz::HertzError> for ContactError {
+    fn from(e: hertz::HertzError) -> Self {
+        ContactError::Hertz(e)
+    }
+}
+
+/// A rail profile mounted in the track: inclined, with its top of rail and gauge point found.
+#[derive(Clone, Debug)]
+pub struct MountedRail<const N: usize> {
+    profile: Profile<N>,
+    z_top: f64,
+    y_top: f64,
+    y_gauge: f64,
+}
+
+impl<const N: usize> MountedRail<N> {
+    /// Mount `rail` rotated by `inclination` (rad toward the track centre, about the profile
+    /// origin; 0 for a profile that already contains it) and locate the top of rail and the gauge
+    /// point `gauge_depth` below it on the gauge side (negative `y`).
+    pub fn new(
+        rail: &Profile<N>,
+        inclination: f64,
+        gauge_depth: f64,
+    ) -> Result<Self, ContactError> {
+        if !(inclination.is_finite() && gauge_depth.is_finite() && gauge_depth > 0.0) {
+            return Err(ContactError::InvalidParameter);
+        }
+        let profile = if inclination == 0.0 {
+            rail.clone()
+        } else {
+            rail.rotated(inclination, 0.0, 0.0)?
+        };
+        let (i_top, _) = profile.highest_knot();
+        let (y_top, z_top) = refine_extremum(&profile, i_top, true);
+        let y_gauge = profile
+            .crossing(z_top - gauge_depth, y_top, profile.y_min())
+            .ok_or(ContactError::NoGaugePoint)?;
+        Ok(Self {
+            profile,
+            z_top,
+            y_top,
+            y_gauge,
+        })
+    }
+
+    /// The mounted (inclined) profile.
+    pub fn profile(&self) -> &Profile<N> {
+        &self.profile
+    }
+    /// Height of the top of rail in the mounted profile's coordinates [m].
+    pub fn z_top(&self) -> f64 {
+        self.z_top
+    }
+    /// Lateral position of the top of rail [m].
+    pub fn y_top(&self) -> f64 {
+        self.y_top
+    }
+    /// Lateral position of the gauge point [m].
+    pub fn y_gauge(&self) -> f64 {
+        self.y_gauge
+    }
+}
+
+/// Highest (`max = true`) or lowest point of a profile near knot `i`, refined on the spline by
+/// golden-section search over the two neighbouring intervals.
+fn refine_extremum<const N: usize>(p: &Profile<N>, i: usize, max: bool) -> (f64, f64) {
+    let y = p.y();
+    let lo = y.get(i.saturating_sub(1)).copied().unwrap_or(p.y_min());
+    let hi = y.get(i + 1).copied().unwrap_or(p.y_max());
+    let sgn = if max { -1.0 } else { 1.0 };
+    let f = |t: f64| p.height(t).map(|v| sgn * v).unwrap_or(f64::INFINITY);
+    let gr = 0.5 * (math::sqrt(5.0) - 1.0);
+    let (mut a, mut b) = (lo, hi);
+    let mut c = b - gr * (b - a);
+    let mut d = a + gr * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..60 {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - gr * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + gr * (b - a);
+            fd = f(d);
+        }
+    }
+    let t = 0.5 * (a + b);
+    let knot = (
+        y.get(i).copied().unwrap_or(t),
+        p.z().get(i).copied().unwrap_or(0.0),
+    );
+    match p.height(t) {
+        Some(z) if sgn * z <= sgn * knot.1 => (t, z),
+        _ => knot,
+    }
+}
+
+/// Tunable parameters of contact detection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectionParams {
+    /// Step of the coarse scan of the gap along the wheel profile [m] (default 0.25 mm).
+    /// Local minima closer than about two steps may merge; each minimum is then refined to
+    /// sub-grid precision on the splines.
+    pub grid_step: f64,
+    /// Step of the fine sampling inside interpenetration regions for the Winkler integrals [m]
+    /// (default 0.1 mm; midpoint rule). It is enlarged automatically if a region would exceed the workspace.
+    pub fine_step: f64,
+    /// Candidates whose rigid gap exceeds the wheel's minimum gap by at most this much are
+    /// reported [m]. Default 0.1 mm, about the Hertz approach of a 10 kN wheel load.
+    pub separation: f64,
+    /// Elastic constants used to calibrate the Winkler stiffness.
+    pub material: Material,
+    /// Near-conformal bound of the Hertz calibration.
+    pub hertz_limits: HertzLimits,
+}
+
+impl Default for DetectionParams {
+    fn default() -> Self {
+        Self {
+            grid_step: 0.25e-3,
+            fine_step: 0.1e-3,
+            separation: 0.1e-3,
+            material: Material::default(),
+            hertz_limits: HertzLimits::default(),
+        }
+    }
+}
+
+/// One contact point (rigid candidate or Winkler patch).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ContactPoint {
+    /// Lateral position on the wheel profile (from the running circle, + toward field) [m].
+    pub y_wheel: f64,
+    /// Lateral position on the mounted rail profile [m].
+    pub y_rail: f64,
+    /// Contact angle γ = atan(dz_rail/dy) in the side frame [rad] (+ rises toward the field side).
+    pub angle: f64,
+    /// Rolling radius `r0 − z_wheel(y_wheel)` [m].
+    pub rolling_radius: f64,
+    /// Wheel profile curvature at the point (profile frame, z up) [1/m].
+    pub curv_wheel: f64,
+    /// Rail profile curvature at the point (profile frame, z up) [1/m].
+    pub curv_rail: f64,
+    /// Rigid: vertical gap at the point (≥ 0, 0 for the deepest) [m]. Flexible: maximum normal
+    /// interpenetration of the patch (> 0) [m].
+    pub penetration: f64,
+    /// Flexible: normal load carried by the patch [N]. Rigid: 0.
+    pub load: f64,
+    /// Flexible: width of the patch along the surface (lateral, in the contact plane) [m].
+    /// Rigid: 0.
+    pub width: f64,
+}
+
+/// Contacts of one wheel.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WheelContacts {
+    /// Rigid candidates within the separation of the minimum gap, ordered by `y_wheel`.
+    pub rigid: heapless::Vec<ContactPoint, MAX_CONTACTS>,
+    /// Winkler patches ordered by `y_wheel`; empty for an unloaded (lifted) wheel.
+    pub flexible: heapless::Vec<ContactPoint, MAX_CONTACTS>,
+    /// Vertical approach δ of the Winkler solution [m] (0 when unloaded).
+    pub approach: f64,
+    /// Calibrated Winkler stiffness `k` [Pa/m] (0 when unloaded).
+    pub winkler_stiffness: f64,
+}
+
+impl WheelContacts {
+    /// The rigid candidate with the smallest gap.
+    pub fn main_rigid(&self) -> Option<&ContactPoint> {
+        self.rigid
+            .iter()
+            .min_by(|a, b| a.penetration.total_cmp(&b.penetration))
+    }
+
+    /// `true` when the wheel has no contact at all (lifted, or no overlap with its rail).
+    pub fn is_lifted(&self) -> bool {
+        self.rigid.is_empty()
+    }
+}
+
+/// Result for one wheelset position.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WheelsetContact {
+    /// Lateral displacement of the wheelset [m].
+    pub y: f64,
+    /// Roll angle [rad] (+ lifts the left wheel).
+    pub roll: f64,
+    /// Vertical position of the axle relative to `r0` above the top of rail [m].
+    pub height: f64,
+    /// Left and right wheel (`[left, right]`).
+    pub wheels: [WheelContacts; 2],
+    /// Number of full rescans the roll iteration needed (diagnostic; 1 is typical in a sweep).
+    pub rescans: u32,
+}
+
+impl WheelsetContact {
+    /// Contacts of one side.
+    pub fn wheel(&self, side: Side) -> &WheelContacts {
+        match side {
+            Side::Left => &self.wheels[0],
+            Side::Right => &self.wheels[1],
+        }
+    }
+
+    /// Rolling-radius difference `r_left − r_right` of the main rigid contacts [m].
+    pub fn delta_r(&self) -> Option<f64> {
+        let l = self.wheels[0].main_rigid()?.rolling_radius;
+        let r = self.wheels[1].main_rigid()?.rolling_radius;
+        Some(l - r)
+    }
+}
+
+/// Per-wheel scratch arrays: `C` coarse scan points, `F` fine Winkler samples.
+#[derive(Clone)]
+struct WheelScan<const C: usize, const F: usize> {
+    /// Coarse scan: wheel coordinate and gap.
+    s: [f64; C],
+    gap: [f64; C],
+    n: usize,
+    /// Fine samples: wheel coordinate, rail coordinate, gap, cos γ, strip coefficient
+    /// `(4/3)·w/(√A·cos γ)`, and a run id (samples of different runs are not adjacent).
+    fs: [f64; F],
+    fu: [f64; F],
+    fgap: [f64; F],
+    fcos: [f64; F],
+    fcoef: [f64; F],
+    frun: [u16; F],
+    nf: usize,
+}
+
+impl<const C: usize, const F: usize> WheelScan<C, F> {
+    const fn new() -> Self {
+        Self {
+            s: [0.0; C],
+            gap: [0.0; C],
+            n: 0,
+            fs: [0.0; F],
+            fu: [0.0; F],
+            fgap: [0.0; F],
+            fcos: [0.0; F],
+            fcoef: [0.0; F],
+            frun: [0; F],
+            nf: 0,
+        }
+    }
+}
+
+/// Caller-provided workspace of [`ContactGeometry::solve`]: `C` coarse scan points and `F` fine
+/// Winkler samples per wheel (defaults 1024 and 1024: a 256 mm wheel at 0.25 mm, 51 mm of
+/// interpenetration at 0.05 mm).
+#[derive(Clone)]
+pub struct ContactWork<const C: usize = 1024, const F: usize = 1024> {
+    scans: [WheelScan<C, F>; 2],
+}
+
+impl<const C: usize, const F: usize> Default for ContactWork<C, F> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const C: usize, const F: usize> ContactWork<C, F> {
+    /// Empty workspace.
+    pub const fn new() -> Self {
+        Self {
+            scans: [WheelScan::new(), WheelScan::new()],
+        }
+    }
+}
+
+/// The contact problem of one wheelset on its track: profiles (borrowed), dimensions, parameters.
+#[derive(Clone, Copy)]
+pub struct ContactGeometry<'a, const N: usize> {
+    wheels: [&'a Profile<N>; 2],
+    rails: [&'a MountedRail<N>; 2],
+    /// Wheelset dimensions.
+    pub wheelset: WheelsetGeometry,
+    /// Track gauge (the rail inclination is already in the mounted rails).
+    pub gauge: f64,
+    /// Detection parameters.
+    pub params: DetectionParams,
+    /// Per wheel: knot stride of the coarse scan when the wheel profile is uniformly spaced
+    /// with a spacing that divides the grid step (0 = evaluate the spline).
+    strides: [usize; 2],
+}
+
+/// Knot stride that reproduces `step` on a uniformly spaced profile, or 0.
+fn uniform_stride<const N: usize>(p: &Profile<N>, step: f64) -> usize {
+    let y = p.y();
+    let (Some(&a), Some(&b)) = (y.first(), y.get(1)) else {
+        return 0;
+    };
+    let h = b - a;
+    let uniform = y
+        .windows(2)
+        .all(|w| math::abs((w[1] - w[0]) - h) <= 1e-9 * h);
+    let ratio = step / h;
+    let k = math::round(ratio);
+    if uniform && k >= 1.0 && math::abs(ratio - k) < 1e-6 {
+        k as usize
+    } else {
+        0
+    }
+}
+
+/// Side pose: lateral displacement and roll mapped to the side frame, and the axle height.
+#[derive(Debug, Clone, Copy)]
+struct SidePose {
+    y: f64,
+    sin_phi: f64,
+    cos_phi: f64,
+    h: f64,
+}
+
+/// A refined local minimum of the gap.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    s: f64,
+    gap: f64,
+}
+
+/// Gap and its derivatives at one wheel coordinate.
+#[derive(Debug, Clone, Copy)]
+struct GapEval {
+    gap: f64,
+    dgap: f64,
+    d2gap: f64,
+    u: f64,
+    rail_slope: f64,
+    wheel_z: f64,
+}
+
+type Cands = heapless::Vec<Candidate, MAX_CANDIDATES>;
+
+/// Sequential spline evaluator: keeps the interval of the last evaluation (fast for monotone
+/// sweeps, correct for any order).
+struct Cursor<'p, const N: usize> {
+    p: &'p Profile<N>,
+    i: usize,
+}
+
+impl<'p, const N: usize> Cursor<'p, N> {
+    fn new(p: &'p Profile<N>) -> Self {
+        Self { p, i: 0 }
+    }
+    #[inline]
+    fn eval(&mut self, t: f64) -> Option<crate::spline::SplineValue> {
+        let y = self.p.y();
+        if !self.p.contains(t) {
+            return None;
+        }
+        let last = y.len().saturating_sub(2);
+        // Walk at most a few intervals forward from the last one; otherwise binary search.
+        let mut found = false;
+        if y.get(self.i).is_some_and(|&v| v <= t) {
+            for _ in 0..4 {
+                if self.i >= last || y.get(self.i + 1).is_none_or(|&v| v > t) {
+                    found = true;
+                    break;
+                }
+                self.i += 1;
+            }
+        }
+        if !found {
+            self.i = self.p.interval(t);
+        }
+        self.p.eval_on(self.i, t)
+    }
+}
+
+impl<'a, const N: usize> ContactGeometry<'a, N> {
+    /// Set up the problem. `wheels` and `rails` are `[left, right]`; the same profile may be
+    /// borrowed for both sides (profiles are stored side-agnostic, see docs/conventions.md).
+    pub fn new(
+        wheels: [&'a Profile<N>; 2],
+        rails: [&'a MountedRail<N>; 2],
+        wheelset: WheelsetGeometry,
+        track: &TrackGeometry,
+        params: DetectionParams,
+    ) -> Result<Self, ContactError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if !wheelset.is_valid()
+            || !positive(track.gauge)
+            || !positive(params.grid_step)
+            || !positive(params.fine_step)
+            || !params.separation.is_finite()
+            || params.separation < 0.0
+            || !params.material.is_valid()
+        {
+            return Err(ContactError::InvalidParameter);
+        }
+        let strides = [
+            uniform_stride(wheels[0], params.grid_step),
+            uniform_stride(wheels[1], params.grid_step),
+        ];
+        Ok(Self {
+            wheels,
+            rails,
+            wheelset,
+            gauge: track.gauge,
+            params,
+            strides,
+        })
+    }
+
+    fn side_pose(&self, side: Side, y: f64, roll: f64, h: f64) -> SidePose {
+        let phi = side.sign() * roll;
+        SidePose {
+            y: side.sign() * y,
+            sin_phi: math::sin(phi),
+            cos_phi: math::cos(phi),
+            h,
+        }
+    }
+
+    fn profiles(&self, side: Side) -> (&'a Profile<N>, &'a MountedRail<N>) {
+        match side {
+            Side::Left => (self.wheels[0], self.rails[0]),
+            Side::Right => (self.wheels[1], self.rails[1]),
+        }
+    }
+
+    /// Gap with derivatives at wheel coordinate `s`, using the two cursors.
+    #[inline]
+    fn gap_with(
+        &self,
+        pose: &SidePose,
+        rail: &MountedRail<N>,
+        wc: &mut Cursor<'_, N>,
+        rc: &mut Cursor<'_, N>,
+        s: f64,
+    ) -> Option<GapEval> {
+        let wv = wc.eval(s)?;
+        let r0 = self.wheelset.nominal_radius;
+        let x = self.wheelset.running_circle_half_spacing() + s;
+        let zw = wv.value - r0;
+        let (sp, cp) = (pose.sin_phi, pose.cos_phi);
+        let u = pose.y + x * cp - zw * sp - 0.5 * self.gauge + rail.y_gauge;
+        let z = pose.h + r0 + x * sp + zw * cp;
+        let rv = rc.eval(u)?;
+        let du = cp - wv.slope * sp;
+        let d2u = -wv.second * sp;
+        let dz = sp + wv.slope * cp;
+        let d2z = wv.second * cp;
+        Some(GapEval {
+            gap: z - (rv.value - rail.z_top),
+            dgap: dz - rv.slope * du,
+            d2gap: d2z - rv.second * du * du - rv.slope * d2u,
+            u,
+            rail_slope: rv.slope,
+            wheel_z: wv.value,
+        })
+    }
+
+    fn gap_at(&self, side: Side, pose: &SidePose, s: f64) -> Option<GapEval> {
+        let (w, rail) = self.profiles(side);
+        self.gap_with(
+            pose,
+            rail,
+            &mut Cursor::new(w),
+            &mut Cursor::new(&rail.profile),
+            s,
+        )
+    }
+
+    /// Wheel-coordinate range whose points can lie above the rail (with a margin for roll).
+    fn scan_range(&self, side: Side, pose: &SidePose) -> (f64, f64) {
+        let (w, rail) = self.profiles(side);
+        let off =
+            pose.y - 0.5 * self.gauge + rail.y_gauge + self.wheelset.running_circle_half_spacing();
+        let margin = 2.0 * self.params.grid_step + 0.05 * math::abs(pose.sin_phi) * 10.0;
+        let lo = (rail.profile.y_min() - off - margin).max(w.y_min());
+        let hi = (rail.profile.y_max() - off + margin).min(w.y_max());
+        (lo, hi)
+    }
+
+    /// Coarse scan of the gap (wheel coordinates with no rail below are skipped). On a uniformly
+    /// resampled wheel whose spacing divides the grid step, the scan visits the wheel's knots
+    /// directly (no wheel spline evaluation).
+    fn scan<const C: usize, const F: usize>(
+        &self,
+        side: Side,
+        pose: &SidePose,
+        scan: &mut WheelScan<C, F>,
+    ) {
+        let (w, rail) = self.profiles(side);
+        let (lo, hi) = self.scan_range(side, pose);
+        scan.n = 0;
+        if hi <= lo {
+            return;
+        }
+        let mut rc = Cursor::new(&rail.profile);
+        let r0 = self.wheelset.nominal_radius;
+        let dhalf = self.wheelset.running_circle_half_spacing();
+        let (sp, cp) = (pose.sin_phi, pose.cos_phi);
+        let off = pose.y - 0.5 * self.gauge + rail.y_gauge;
+        let base = pose.h + r0 + rail.z_top;
+        let mut n = 0;
+        let mut push = |s: f64, zwheel: f64, rc: &mut Cursor<'_, N>| {
+            let zw = zwheel - r0;
+            let x = dhalf + s;
+            let u = off + x * cp - zw * sp;
+            if let (Some(rv), Some(ss), Some(gg)) =
+                (rc.eval(u), scan.s.get_mut(n), scan.gap.get_mut(n))
+            {
+                *ss = s;
+                *gg = base + x * sp + zw * cp - rv.value;
+                n += 1;
+            }
+        };
+        let stride = match side {
+            Side::Left => self.strides[0],
+            Side::Right => self.strides[1],
+        };
+        let (ys, zs) = (w.y(), w.z());
+        let span = hi - lo;
+        if stride > 0 && span / self.params.grid_step < C as f64 {
+            // Knots in [lo, hi], on a grid anchored at the first knot (pose independent).
+            let h = ys.get(1).copied().unwrap_or(1.0) - w.y_min();
+            let first =
+                math::ceil((lo - w.y_min()) / (h * stride as f64)).max(0.0) as usize * stride;
+            let mut i = first;
+            while let (Some(&s), Some(&z)) = (ys.get(i), zs.get(i)) {
+                if s > hi {
+                    break;
+                }
+                push(s, z, &mut rc);
+                i += stride;
+            }
+        } else {
+            let mut step = self.params.grid_step;
+            if span / step + 1.0 > C as f64 {
+                step = span / (C.saturating_sub(1).max(1) as f64);
+            }
+            let count = ((span / step) as usize + 1).min(C);
+            let mut wc = Cursor::new(w);
+            for k in 0..count {
+                let s = lo + step * k as f64;
+                if let Some(wv) = wc.eval(s) {
+                    push(s, wv.value, &mut rc);
+                }
+            }
+        }
+        scan.n = n;
+    }
+
+    /// Local minima of the coarse gap, refined on the splines; sorted by gap.
+    ///
+    /// Only minima that can matter are refined: those whose coarse gap is within the separation
+    /// (plus a slack far larger than the coarse-grid error `g''·Δ²/8`) of the coarse minimum.
+    fn candidates<const C: usize, const F: usize>(
+        &self,
+        side: Side,
+        pose: &SidePose,
+        scan: &WheelScan<C, F>,
+        out: &mut Cands,
+    ) {
+        out.clear();
+        let n = scan.n.min(C);
+        let (s, gap) = (&scan.s[..n], &scan.gap[..n]);
+        let is_min = |i: usize| {
+            let g = gap[i];
+            let gl = if i > 0 { gap[i - 1] } else { f64::INFINITY };
+            let gr = if i + 1 < n { gap[i + 1] } else { f64::INFINITY };
+            // dg/ds changes sign from − to + (a plateau counts once, at its left end).
+            g < gl && g <= gr
+        };
+        let gmin = gap.iter().copied().fold(f64::INFINITY, f64::min);
+        let keep = gmin + self.params.separation + 1e-5;
+        for i in 0..n {
+            if gap[i] > keep || !is_min(i) {
+                continue;
+            }
+            let cand = if i > 0 && i + 1 < n {
+                self.refine(
+                    side,
+                    pose,
+                    [s[i - 1], s[i], s[i + 1]],
+                    [gap[i - 1], gap[i], gap[i + 1]],
+                )
+            } else {
+                Candidate {
+                    s: s[i],
+                    gap: gap[i],
+                }
+            };
+            if out.push(cand).is_err() {
+                // Full: keep the deepest candidates.
+                let worst = out
+                    .iter()
+                    .enumerate()
+                    .max_by(|x, y| x.1.gap.total_cmp(&y.1.gap))
+                    .map(|(k, c)| (k, c.gap));
+                if let Some((k, wg)) = worst {
+                    if cand.gap < wg {
+                        if let Some(slot) = out.get_mut(k) {
+                            *slot = cand;
+                        }
+                    }
+                }
+            }
+        }
+        out.sort_unstable_by(|x, y| x.gap.total_cmp(&y.gap));
+    }
+
+    /// Sub-grid refinement of the minimum bracketed by three scan points: parabola, then Newton
+    /// on `g'(s) = 0` with the analytic spline derivatives, kept inside the bracket.
+    fn refine(&self, side: Side, pose: &SidePose, s: [f64; 3], g: [f64; 3]) -> Candidate {
+        let d1 = (g[1] - g[0]) / (s[1] - s[0]);
+        let d2 = (g[2] - g[1]) / (s[2] - s[1]);
+        let curv = (d2 - d1) / (s[2] - s[0]);
+        let mut t = if curv > 0.0 {
+            (0.5 * (s[0] + s[1]) - d1 / (2.0 * curv)).clamp(s[0], s[2])
+        } else {
+            s[1]
+        };
+        let mut best = Candidate { s: s[1], gap: g[1] };
+        let (w, rail) = self.profiles(side);
+        let mut wc = Cursor::new(w);
+        let mut rc = Cursor::new(&rail.profile);
+        for _ in 0..8 {
+            let Some(e) = self.gap_with(pose, rail, &mut wc, &mut rc, t) else {
+                break;
+            };
+            if e.gap < best.gap {
+                best = Candidate { s: t, gap: e.gap };
+            }
+            if e.d2gap <= 0.0 {
+                break;
+            }
+            let next = (t - e.dgap / e.d2gap).clamp(s[0], s[2]);
+            if math::abs(next - t) < 1e-13 {
+                break;
+            }
+            t = next;
+        }
+        best
+    }
+
+    /// Re-refine known candidates at a new pose (Newton from their last position); returns the
+    /// smallest gap.
+    fn min_gap(&self, side: Side, pose: &SidePose, cands: &mut Cands) -> Option<f64> {
+        let (w, rail) = self.profiles(side);
+        let mut wc = Cursor::new(w);
+        let mut rc = Cursor::new(&rail.profile);
+        let mut best = f64::INFINITY;
+        let lim = self.params.grid_step;
+        for c in cands.iter_mut() {
+            let s0 = c.s;
+            let mut t = s0;
+            for _ in 0..5 {
+                let Some(e) = self.gap_with(pose, rail, &mut wc, &mut rc, t) else {
+                    break;
+                };
+                c.gap = e.gap;
+                c.s = t;
+                if e.d2gap <= 0.0 {
+                    break;
+                }
+                let next = (t - e.dgap / e.d2gap).clamp(s0 - lim, s0 + lim);
+                if math::abs(next - t) < 1e-13 {
+                    break;
+                }
+                t = next;
+            }
+            best = best.min(c.gap);
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// Roll that equalises the two wheels' minimum gaps for fixed candidate sets (secant).
+    fn solve_roll(&self, y: f64, roll: f64, cands: &mut [Cands; 2]) -> Result<f64, ContactError> {
+        let [cl, cr] = cands;
+        let mut f = |phi: f64| -> Result<f64, ContactError> {
+            let l = self.min_gap(Side::Left, &self.side_pose(Side::Left, y, phi, 0.0), cl);
+            let r = self.min_gap(Side::Right, &self.side_pose(Side::Right, y, phi, 0.0), cr);
+            match (l, r) {
+                (Some(l), Some(r)) => Ok(l - r),
+                _ => Err(ContactError::NoConvergence),
+            }
+        };
+        // d f / d φ ≈ 2 D for a rigid wheelset.
+        let slope0 = 2.0 * self.wheelset.running_circle_half_spacing();
+        let (mut x0, mut f0) = (roll, f(roll)?);
+        if math::abs(f0) < 1e-14 {
+            return Ok(x0);
+        }
+        let mut x1 = x0 - f0 / slope0;
+        for _ in 0..40 {
+            let f1 = f(x1)?;
+            if math::abs(f1) < 1e-14 || math::abs(x1 - x0) < 1e-16 {
+                return Ok(x1);
+            }
+            let denom = f1 - f0;
+            let next = if denom != 0.0 {
+                x1 - f1 * (x1 - x0) / denom
+            } else {
+                x1 - f1 / slope0
+            };
+            x0 = x1;
+            f0 = f1;
+            x1 = next;
+        }
+        Err(ContactError::NoConvergence)
+    }
+
+    /// Rigid and flexible contact of the wheelset at lateral displacement `y` with normal loads
+    /// `loads = [left, right]` (N; 0 gives rigid points only, no Winkler patch). `roll_guess`
+    /// seeds the roll iteration (the previous position's roll in a sweep, or 0).
+    ///
+    /// A wheel without any rail below it (no overlap) is reported lifted (empty lists); the roll
+    /// then keeps its guess.
+    pub fn solve<const C: usize, const F: usize>(
+        &self,
+        y: f64,
+        loads: [f64; 2],
+        roll_guess: f64,
+        work: &mut ContactWork<C, F>,
+    ) -> Result<WheelsetContact, ContactError> {
+        if !y.is_finite() || !roll_guess.is_finite() {
+            return Err(ContactError::InvalidPosition);
+        }
+        if loads.iter().any(|l| !(l.is_finite() && *l >= 0.0)) {
+            return Err(ContactError::InvalidLoad);
+        }
+        let mut roll = roll_guess;
+        let mut cands: [Cands; 2] = [Cands::new(), Cands::new()];
+        let scan_both = |roll: f64, cands: &mut [Cands; 2], work: &mut ContactWork<C, F>| {
+            for (k, side) in Side::BOTH.into_iter().enumerate() {
+                let pose = self.side_pose(side, y, roll, 0.0);
+                if let (Some(sc), Some(cd)) = (work.scans.get_mut(k), cands.get_mut(k)) {
+                    self.scan(side, &pose, sc);
+                    self.candidates(side, &pose, sc, cd);
+                }
+            }
+        };
+        scan_both(roll, &mut cands, work);
+        let mut lifted = cands.iter().any(|c| c.is_empty());
+        let mut converged = lifted;
+        let mut rescans = 0u32;
+        for _round in 0..6 {
+            if lifted {
+                break;
+            }
+            roll = self.solve_roll(y, roll, &mut cands)?;
+            let before = [cands[0].first().map(|c| c.s), cands[1].first().map(|c| c.s)];
+            // Rescan at the new roll: candidates may appear or vanish.
+            scan_both(roll, &mut cands, work);
+            rescans += 1;
+            lifted = cands.iter().any(|c| c.is_empty());
+            let mins = [
+                cands[0].first().map_or(f64::INFINITY, |c| c.gap),
+                cands[1].first().map_or(f64::INFINITY, |c| c.gap),
+            ];
+            let after = [cands[0].first().map(|c| c.s), cands[1].first().map(|c| c.s)];
+            let same = before.iter().zip(&after).all(|(b, a)| match (b, a) {
+                (Some(b), Some(a)) => math::abs(b - a) < 1e-9,
+                _ => false,
+            });
+            if math::abs(mins[0] - mins[1]) < 1e-12 || same {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err(ContactError::NoConvergence);
+        }
+        let mins = [
+            cands[0].first().map_or(f64::INFINITY, |c| c.gap),
+            cands[1].first().map_or(f64::INFINITY, |c| c.gap),
+        ];
+        // Height: lower the axle until the deepest point of each wheel just touches.
+        let h = if lifted {
+            -mins[0].min(mins[1])
+        } else {
+            -0.5 * (mins[0] + mins[1])
+        };
+        let h = if h.is_finite() { h } else { 0.0 };
+        let mut result = WheelsetContact {
+            y,
+            roll,
+            height: h,
+            wheels: [WheelContacts::default(), WheelContacts::default()],
+            rescans,
+        };
+        for (k, side) in Side::BOTH.into_iter().enumerate() {
+            let pose = self.side_pose(side, y, roll, h);
+            let (Some(cd), Some(wheel), Some(sc), Some(&load)) = (
+                cands.get(k),
+                result.wheels.get_mut(k),
+                work.scans.get_mut(k),
+                loads.get(k),
+            ) else {
+                continue;
+            };
+            let gmin = cd.first().map_or(f64::INFINITY, |c| c.gap + h);
+            for c in cd.iter() {
+                if c.gap + h - gmin > self.params.separation {
+                    continue;
+                }
+                let Some(e) = self.gap_at(side, &pose, c.s) else {
+                    continue;
+                };
+                let mut p = self.point_at(side, c.s, e.u)?;
+                p.penetration = e.gap.max(0.0);
+                let _ = wheel.rigid.push(p);
+            }
+            wheel
+                .rigid
+                .sort_unstable_by(|a, b| a.y_wheel.total_cmp(&b.y_wheel));
+            if load > 0.0 {
+                if let Some(main) = cd.first().copied() {
+                    self.winkler(side, &pose, main, load, sc, wheel)?;
+                }
+            }
+        }
+        Ok(result)
+    }
+
+    /// Contact properties at wheel coordinate `s` above rail coordinate `u`.
+    fn point_at(&self, side: Side, s: f64, u: f64) -> Result<ContactPoint, ContactError> {
+        let (w, rail) = self.profiles(side);
+        let out = ContactError::Profile(ProfileError::OutOfRange);
+        let wv = w.eval(s).ok_or(out)?;
+        let rv = rail.profile.eval(u).ok_or(out)?;
+        Ok(ContactPoint {
+            y_wheel: s,
+            y_rail: u,
+            angle: math::atan(rv.slope),
+            rolling_radius: self.wheelset.nominal_radius - wv.value,
+            curv_wheel: crate::profile::curvature_of(wv.slope, wv.second),
+            curv_rail: crate::profile::curvature_of(rv.slope, rv.second),
+            penetration: 0.0,
+            load: 0.0,
+            width: 0.0,
+        })
+    }
+
+    /// Sample the gap finely in every coarse region whose gap is below `cap` (the scan's gap is
+    /// at height 0; `h` shifts it). Returns `false` if the workspace had to coarsen the step.
+    fn sample_fine<const C: usize, const F: usize>(
+        &self,
+        side: Side,
+        pose: &SidePose,
+        h: f64,
+        cap: f64,
+        scan: &mut WheelScan<C, F>,
+    ) {
+        let (w, rail) = self.profiles(side);
+        let n = scan.n.min(C);
+        // Coarse index ranges [i0, i1] with gap < cap, extended by one point each side.
+        let mut total = 0.0;
+        let mut i = 0;
+        let mut ranges: heapless::Vec<(usize, usize), 8> = heapless::Vec::new();
+        while i < n {
+            if scan.gap[i] + h >= cap {
+                i += 1;
+                continue;
+            }
+            let start = i.saturating_sub(1);
+            while i < n && scan.gap[i] + h < cap {
+                i += 1;
+            }
+            let stop = i.min(n - 1);
+            if let Some(last) = ranges.last_mut() {
+                if start <= last.1 {
+                    last.1 = stop;
+                    continue;
+                }
+            }
+            if ranges.push((start, stop)).is_err() {
+                if let Some(last) = ranges.last_mut() {
+                    last.1 = stop;
+                }
+            }
+        }
+        for &(a, b) in ranges.iter() {
+            total += scan.s[b] - scan.s[a];
+        }
+        let mut step = self.params.fine_step;
+        let cap_pts = F.saturating_sub(2 * ranges.len() + 2) as f64;
+        if total / step > cap_pts && cap_pts > 0.0 {
+            step = total / cap_pts;
+        }
+        let mut wc = Cursor::new(w);
+        let mut rc = Cursor::new(&rail.profile);
+        let r0 = self.wheelset.nominal_radius;
+        let mut nf = 0usize;
+        for (run, &(a, b)) in ranges.iter().enumerate() {
+            let (s0, s1) = (scan.s[a], scan.s[b]);
+            let m = ((s1 - s0) / step) as usize + 1;
+            let ds = (s1 - s0) / m as f64;
+            // Midpoint samples of m cells: each carries a strip of width ds.
+            for j in 0..m {
+                if nf >= F {
+                    break;
+                }
+                let s = s0 + ds * (j as f64 + 0.5);
+                let Some(e) = self.gap_with(pose, rail, &mut wc, &mut rc, s) else {
+                    continue;
+                };
+                let cg = 1.0 / math::sqrt(1.0 + e.rail_slope * e.rail_slope);
+                let r = r0 - e.wheel_z;
+                let a_long = cg / (2.0 * r);
+                scan.fs[nf] = s;
+                scan.fu[nf] = e.u;
+                scan.fgap[nf] = e.gap;
+                scan.fcos[nf] = cg;
+                scan.fcoef[nf] = (4.0 / 3.0) * ds / (math::sqrt(a_long) * cg);
+                scan.frun[nf] = run as u16;
+                nf += 1;
+            }
+        }
+        scan.nf = nf;
+    }
+
+    /// Winkler solution for one wheel: calibrate `k`, find δ, split into patches.
+    fn winkler<const C: usize, const F: usize>(
+        &self,
+        side: Side,
+        pose: &SidePose,
+        main: Candidate,
+        load: f64,
+        scan: &mut WheelScan<C, F>,
+        out: &mut WheelContacts,
+    ) -> Result<(), ContactError> {
+        let e = self
+            .gap_at(side, pose, main.s)
+            .ok_or(ContactError::NoConvergence)?;
+        let p = self.point_at(side, main.s, e.u)?;
+        let cg = math::cos(p.angle);
+        let a_long = cg / (2.0 * p.rolling_radius);
+        let b_lat = 0.5 * (p.curv_wheel - p.curv_rail);
+        let hz = hertz::solve(
+            a_long,
+            b_lat,
+            load,
+            &self.params.material,
+            &self.params.hertz_limits,
+        )?;
+        let k =
+            2.0 * load * math::sqrt(hz.curv_a * hz.curv_b) / (math::PI * hz.approach * hz.approach);
+        let force = |delta: f64, sc: &WheelScan<C, F>| -> (f64, f64) {
+            let mut f = 0.0;
+            let mut df = 0.0;
+            let nf = sc.nf.min(F);
+            for i in 0..nf {
+                let d = delta - sc.fgap[i];
+                if d > 0.0 {
+                    let dn = d * sc.fcos[i];
+                    let sq = math::sqrt(dn);
+                    f += sc.fcoef[i] * dn * sq;
+                    df += sc.fcoef[i] * 1.5 * sq * sc.fcos[i];
+                }
+            }
+            (k * f, k * df)
+        };
+        // The vertical approach of a single Hertzian contact is δ_H / cos γ; sample up to a cap
+        // above that and grow the cap until it brackets the solution.
+        let h = pose.h;
+        let mut cap = 2.0 * hz.approach / cg.max(0.05) + 1e-6;
+        let mut grow = 0;
+        loop {
+            self.sample_fine(side, pose, h, cap, scan);
+            if force(cap, scan).0 >= load {
+                break;
+            }
+            cap *= 2.0;
+            grow += 1;
+            if grow > 40 {
+                return Err(ContactError::NoConvergence);
+            }
+        }
+        let (mut lo, mut hi) = (0.0f64, cap);
+        let mut delta = (hz.approach / cg.max(0.05)).min(0.5 * cap);
+        for _ in 0..100 {
+            let (f, df) = force(delta, scan);
+            let r = f - load;
+            if r > 0.0 {
+                hi = delta;
+            } else {
+                lo = delta;
+            }
+            if math::abs(r) <= 1e-12 * load || hi - lo < 1e-17 {
+                break;
+            }
+            let newton = if df > 0.0 { delta - r / df } else { f64::NAN };
+            delta = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+        }
+        out.approach = delta;
+        out.winkler_stiffness = k;
+        // Patches: connected runs of interpenetrating fine samples.
+        let nf = scan.nf.min(F);
+        let mut i = 0;
+        while i < nf {
+            if delta - scan.fgap[i] <= 0.0 {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            let run = scan.frun[i];
+            let (mut sum_q, mut sum_qs, mut sum_qu, mut dmax) = (0.0, 0.0, 0.0, 0.0f64);
+            while i < nf && scan.frun[i] == run && delta - scan.fgap[i] > 0.0 {
+                let dn = (delta - scan.fgap[i]) * scan.fcos[i];
+                let q = k * scan.fcoef[i] * dn * math::sqrt(dn);
+                sum_q += q;
+                sum_qs += q * scan.fs[i];
+                sum_qu += q * scan.fu[i];
+                dmax = dmax.max(dn);
+                i += 1;
+            }
+            let stop = i; // exclusive
+            if sum_q <= 0.0 {
+                continue;
+            }
+            // Lateral extent: zero crossings interpolated linearly between samples.
+            let cross = |j0: usize, j1: usize| -> f64 {
+                let (d0, d1) = (delta - scan.fgap[j0], delta - scan.fgap[j1]);
+                if d0 != d1 && scan.frun[j0] == scan.frun[j1] {
+                    scan.fs[j0] + (scan.fs[j1] - scan.fs[j0]) * d0 / (d0 - d1)
+                } else {
+                    scan.fs[j1]
+                }
+            };
+            let left = if start > 0 {
+                cross(start - 1, start)
+            } else {
+                scan.fs[start]
+            };
+            let right = if stop < nf {
+                cross(stop - 1, stop)
+            } else {
+                scan.fs[stop - 1]
+            };
+            let mut cp = self.point_at(side, sum_qs / sum_q, sum_qu / sum_q)?;
+            cp.penetration = dmax;
+            cp.load = sum_q;
+            cp.width = (right - left) / math::cos(cp.angle).max(1e-6);
+            if out.flexible.push(cp).is_err() {
+                // More patches than capacity: the surplus load joins the last patch.
+                if let Some(last) = out.flexible.last_mut() {
+                    last.load += cp.load;
+                }
+            }
+        }
+        // Remove the residual of the δ iteration so the patch loads sum exactly to the load.
+        let total: f64 = out.flexible.iter().map(|c| c.load).sum();
+        if total > 0.0 {
+            for c in out.flexible.iter_mut() {
+                c.load *= load / total;
+            }
+        }
+        Ok(())
+    }
+}

@@ -16,16 +16,16 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod math;
-pub mod spline;
-pub mod profile;
-pub mod standard;
-pub mod wheelset;
-pub mod contact;
-pub mod geometry;
 pub mod conicity;
-pub mod measures;
+pub mod contact;
+pub mod fastsim;
+pub mod geometry;
 pub mod hertz;
 pub mod kalker;
-pub mod fastsim;
+pub mod math;
+pub mod measures;
+pub mod profile;
+pub mod spline;
+pub mod standard;
 pub mod wear;
+pub mod wheelset;

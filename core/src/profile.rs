@@ -300,17 +300,16 @@ impl<const N: usize> Profile<N> {
         }
         let span = (y1 - y0) / step;
         let whole = math::floor(span + 1e-9);
-        if whole > (N as f64) {
+        let ends_on_grid = (span - whole).abs() < 1e-9;
+        let needed_f = whole + if ends_on_grid { 1.0 } else { 2.0 };
+        if needed_f > N as f64 {
+            // Saturating float-to-int conversion: a huge span reports usize::MAX.
             return Err(ProfileError::Capacity {
                 capacity: N,
-                needed: N + 1,
+                needed: needed_f as usize,
             });
         }
-        let mut n = whole as usize + 1;
-        let ends_on_grid = (span - whole).abs() < 1e-9;
-        if !ends_on_grid {
-            n += 1;
-        }
+        let n = needed_f as usize;
         Self::check_count(n)?;
         let mut p = Self::empty(self.kind);
         let mut hint = 0usize;
@@ -536,10 +535,16 @@ mod tests {
         assert!((s.height(0.012).unwrap() - (0.05 * 0.012 + 1e-4)).abs() < 1e-7);
         // The jump is spread out: curvature bounded.
         let raw_max = (0..400)
-            .map(|i| p.curvature(-0.02 + 0.1e-3 * i as f64 + 0.05e-3).unwrap_or(0.0))
+            .map(|i| {
+                p.curvature(-0.02 + 0.1e-3 * i as f64 + 0.05e-3)
+                    .unwrap_or(0.0)
+            })
             .fold(0.0f64, |a, k| a.max(k.abs()));
         let smooth_max = (0..400)
-            .map(|i| s.curvature(-0.02 + 0.1e-3 * i as f64 + 0.05e-3).unwrap_or(0.0))
+            .map(|i| {
+                s.curvature(-0.02 + 0.1e-3 * i as f64 + 0.05e-3)
+                    .unwrap_or(0.0)
+            })
             .fold(0.0f64, |a, k| a.max(k.abs()));
         assert!(smooth_max < raw_max / 20.0, "{smooth_max} vs {raw_max}");
     }

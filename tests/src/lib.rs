@@ -18,5 +18,9 @@ pub fn fixture(rel: &str) -> PathBuf {
 
 /// Path of a file in the shared third-party reference data (`../shared/reference`).
 pub fn reference(rel: &str) -> PathBuf {
-    repo_root().join("..").join("shared").join("reference").join(rel)
+    repo_root()
+        .join("..")
+        .join("shared")
+        .join("reference")
+        .join(rel)
 }
