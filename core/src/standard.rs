@@ -10,9 +10,9 @@
 //! # S1002 (reference.md §9)
 //!
 //! The EN 13715 analytic definition as published in the public `s1002(S)` function
-//! "courtesy Dr. H. Netter, DLR Oberpfaffenhofen": `S` [mm] is the lateral coordinate with
+//! "courtesy Dr. H. Netter, DLR Oberpfaffenhofen": `S` \[mm\] is the lateral coordinate with
 //! `S = 0` at the running circle (70 mm from the flange back), `S < 0` toward the flange,
-//! the flange back at `S = −70`; `F(S)` [mm] is the profile height, positive toward the
+//! the flange back at `S = −70`; `F(S)` \[mm\] is the profile height, positive toward the
 //! flange tip. Eight segments, coefficients verbatim from reference.md §9:
 //!
 //! | segment | range of `S` \[mm\]               | form                                   |
@@ -76,10 +76,19 @@
 //! stays a function of `y` as long as `|θ|` is below the flank inclination `atan(1/20)`.
 //! At exactly 1:20 (`θ = atan(1/20)`) the steepened straight flank is *vertical*: it cannot be
 //! represented as `z(y)` and is omitted — the profile then ends on that side at the R13/flank
-//! tangent point (vertical tangent, 15.8 mm below the top of rail, well below the gauge point).
+//! tangent point (vertical tangent, 16.4 mm below the top of rail, below the gauge point).
 //! Larger angles would make the R13 arc overhang and are rejected with
 //! [`StandardError::NonMonotone`]. Negative custom angles tilt toward the field side
 //! (mirror-image behaviour).
+//!
+//! # Validation (details in `docs/standard_profiles.md`)
+//!
+//! - S1002 against the Manchester benchmark wheel `MBench_S1002_v3.prw` (`S = −y_file`,
+//!   `F = z_file`): max deviation 1.6e-6 mm (raw), 4.7e-5 mm (blended); tolerance 1e-3 mm.
+//! - UIC60 at 1:40 against `MBench_UIC60_v3.prr` after a least-squares translation (no
+//!   rotation) `ours = (y_file, −z_file) + (7.4922, 0.0708)` mm: max normal deviation
+//!   0.023 mm, RMS 0.014 mm over the head down to 14 mm below the top of rail; tolerance 0.05 mm.
+//! - 60E1 gauge point of the uncanted head at `|y| = 35.9813` mm (reference.md §9: 35.981).
 
 use crate::math;
 
@@ -121,7 +130,7 @@ impl core::fmt::Display for StandardError {
     }
 }
 
-/// Smallest accepted sampling step [m] (1 nm) for the point generators; smaller steps could
+/// Smallest accepted sampling step \[m\] (1 nm) for the point generators; smaller steps could
 /// produce coincident points after rounding.
 pub const MIN_STEP: f64 = 1e-9;
 
@@ -134,7 +143,7 @@ pub const S1002_S_MIN_MM: f64 = -70.0;
 /// Upper end of the S1002 definition domain, `S = 60` mm (field side).
 pub const S1002_S_MAX_MM: f64 = 60.0;
 
-/// Segment boundaries of the S1002 definition [mm], ascending: H | G | F | E | D | C | B | A.
+/// Segment boundaries of the S1002 definition \[mm\], ascending: H | G | F | E | D | C | B | A.
 pub const S1002_JOINTS_MM: [f64; 9] = [
     -70.0,
     -62.764705882,
@@ -147,7 +156,7 @@ pub const S1002_JOINTS_MM: [f64; 9] = [
     60.0,
 ];
 
-/// Half width `h` [mm] of the blends that remove the value jumps at `S = −35` and `S = −26`
+/// Half width `h` \[mm\] of the blends that remove the value jumps at `S = −35` and `S = −26`
 /// ([`s1002_blended_height_mm`]).
 pub const S1002_BLEND_HALF_WIDTH_MM: f64 = 0.5;
 
@@ -193,7 +202,7 @@ fn circle_root(r: f64, d: f64) -> f64 {
     math::sqrt((r * r - d * d).max(0.0))
 }
 
-/// Formula of S1002 segment `k` (0 = H … 7 = A, ascending `S`) evaluated at `s` [mm], without
+/// Formula of S1002 segment `k` (0 = H … 7 = A, ascending `S`) evaluated at `s` \[mm\], without
 /// range check (used slightly beyond the segment's range by the blends).
 fn s1002_segment_mm(k: usize, s: f64) -> f64 {
     match k {
@@ -235,10 +244,10 @@ fn s1002_check_mm(s: f64) -> Result<(), StandardError> {
     Ok(())
 }
 
-/// S1002 profile height `F(S)` [mm] of EN 13715 exactly as defined in reference.md §9 (raw
+/// S1002 profile height `F(S)` \[mm\] of EN 13715 exactly as defined in reference.md §9 (raw
 /// definition, including its tiny value jumps at `S = −35` and `S = −26`).
 ///
-/// `s` is the lateral coordinate `S` [mm] (0 at the running circle, negative toward the
+/// `s` is the lateral coordinate `S` \[mm\] (0 at the running circle, negative toward the
 /// flange); `F` is positive toward the flange tip. Domain `−70 ≤ S ≤ 60`; outside or NaN gives
 /// [`StandardError::OutOfDomain`].
 pub fn s1002_height_mm(s: f64) -> Result<f64, StandardError> {
@@ -252,7 +261,7 @@ fn smoother_step(u: f64) -> f64 {
     u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 }
 
-/// S1002 height `F(S)` [mm] with the value jumps at `S = −35` and `S = −26` removed by the
+/// S1002 height `F(S)` \[mm\] with the value jumps at `S = −35` and `S = −26` removed by the
 /// local quintic blend over `±0.5` mm described in the module documentation. Identical to
 /// [`s1002_height_mm`] outside the two blend intervals; differs from it by < 1.3e-4 mm inside.
 pub fn s1002_blended_height_mm(s: f64) -> Result<f64, StandardError> {
@@ -270,7 +279,7 @@ pub fn s1002_blended_height_mm(s: f64) -> Result<f64, StandardError> {
     Ok(s1002_segment_mm(s1002_segment_index(s), s))
 }
 
-/// Converts a profile-frame `y` [m] to `S` [mm], accepting rounding overshoot of 1e-9 mm at the
+/// Converts a profile-frame `y` \[m\] to `S` \[mm\], accepting rounding overshoot of 1e-9 mm at the
 /// domain ends.
 fn s1002_s_of_y(y: f64) -> Result<f64, StandardError> {
     let s = y * 1000.0;
@@ -285,7 +294,7 @@ fn s1002_s_of_y(y: f64) -> Result<f64, StandardError> {
     Ok(s)
 }
 
-/// S1002 wheel surface height `z` [m] at lateral position `y` [m] in our profile frame
+/// S1002 wheel surface height `z` \[m\] at lateral position `y` \[m\] in our profile frame
 /// (`docs/conventions.md`: `y = S`, `z = −F(S)`, z up, origin at the running circle).
 /// Domain `−0.070 ≤ y ≤ 0.060` m (1e-12 m rounding tolerance at the ends). Raw definition.
 pub fn s1002_z(y: f64) -> Result<f64, StandardError> {
@@ -317,7 +326,7 @@ fn count_usize(n: f64) -> usize {
     n as usize
 }
 
-/// Number of points [`s1002_points`] / [`s1002_blended_points`] write for `step` [m].
+/// Number of points [`s1002_points`] / [`s1002_blended_points`] write for `step` \[m\].
 pub fn s1002_point_count(step: f64) -> Result<usize, StandardError> {
     check_step(step)?;
     let step_mm = step * 1000.0;
@@ -372,12 +381,12 @@ fn s1002_points_impl(
     Ok(written)
 }
 
-/// Writes S1002 points `(y, z)` [m] (profile frame, raw definition) over the full domain
+/// Writes S1002 points `(y, z)` \[m\] (profile frame, raw definition) over the full domain
 /// `−0.070 ≤ y ≤ 0.060` m into `out`, returns the number of points.
 ///
 /// Every segment `[S_k, S_k+1]` is divided uniformly into `ceil(len/step)` intervals, so both
 /// domain ends and all eight segment joints ([`S1002_JOINTS_MM`]) are exact points, spacing
-/// ≤ `step` [m] and `y` strictly increasing. At a joint the right-hand segment's formula is used.
+/// ≤ `step` \[m\] and `y` strictly increasing. At a joint the right-hand segment's formula is used.
 /// Errors: `step` not finite or < [`MIN_STEP`] → [`StandardError::InvalidStep`]; `out` shorter
 /// than [`s1002_point_count`]`(step)` → [`StandardError::BufferTooSmall`] (nothing written).
 pub fn s1002_points(step: f64, out: &mut [(f64, f64)]) -> Result<usize, StandardError> {
@@ -403,13 +412,13 @@ pub enum Inclination {
     OneIn40,
     /// 1:20, `θ = atan(1/20)`; the steepened gauge-side flank is vertical and omitted.
     OneIn20,
-    /// Custom angle [rad], positive toward the track centre; `|θ| ≤ atan(1/20)` is required
+    /// Custom angle \[rad\], positive toward the track centre; `|θ| ≤ atan(1/20)` is required
     /// by [`uic60_points`].
     Radians(f64),
 }
 
 impl Inclination {
-    /// Inclination angle [rad], positive toward the track centre: `atan(1/40)`, `atan(1/20)`,
+    /// Inclination angle \[rad\], positive toward the track centre: `atan(1/40)`, `atan(1/20)`,
     /// 0 or the custom value.
     pub fn angle(&self) -> f64 {
         match self {
@@ -442,14 +451,14 @@ const Z3: f64 = -14.299_958_024_455_03;
 const DEPTH_MM: f64 = 35.0;
 const Y_END_MM: f64 = Y3 + (Z3 + DEPTH_MM) * FLANK;
 
-/// Depth [m] below the crown (uncanted) at which the generated UIC60 head ends on the straight
+/// Depth \[m\] below the crown (uncanted) at which the generated UIC60 head ends on the straight
 /// 1:20 flank (above the R3 fillet under the head).
 pub const UIC60_DEPTH: f64 = DEPTH_MM * 1e-3;
-/// Half width [m] of the generated uncanted head at its lower end (`z = −`[`UIC60_DEPTH`]);
+/// Half width \[m\] of the generated uncanted head at its lower end (`z = −`[`UIC60_DEPTH`]);
 /// the domain of [`uic60_height`] is `|y| ≤ UIC60_Y_END`.
 pub const UIC60_Y_END: f64 = Y_END_MM * 1e-3;
 
-/// Piece `k` of the right half (0 = R300, 1 = R80, 2 = R13, 3 = flank) at `a = |y|` [mm]:
+/// Piece `k` of the right half (0 = R300, 1 = R80, 2 = R13, 3 = flank) at `a = |y|` \[mm\]:
 /// `(z, dz/dy)`, no range check.
 fn uic60_piece_mm(k: usize, a: f64) -> (f64, f64) {
     let arc = |cy: f64, cz: f64, r: f64| {
@@ -488,14 +497,14 @@ fn uic60_eval_mm(y_mm: f64) -> Result<(f64, f64), StandardError> {
     Ok((z, if y_mm < 0.0 { -dz } else { dz }))
 }
 
-/// Height `z` [m] of the uncanted UIC60/60E1 head at lateral position `y` [m] (z up, crown at
+/// Height `z` \[m\] of the uncanted UIC60/60E1 head at lateral position `y` \[m\] (z up, crown at
 /// `(0, 0)`, symmetric). Domain `|y| ≤` [`UIC60_Y_END`] (1e-12 m rounding tolerance); outside or NaN →
 /// [`StandardError::OutOfDomain`].
 pub fn uic60_height(y: f64) -> Result<f64, StandardError> {
     Ok(uic60_eval_mm(y * 1000.0)?.0 * 1e-3)
 }
 
-/// Slope `dz/dy` of the uncanted UIC60/60E1 head at `y` [m] (same domain as [`uic60_height`]).
+/// Slope `dz/dy` of the uncanted UIC60/60E1 head at `y` \[m\] (same domain as [`uic60_height`]).
 pub fn uic60_slope(y: f64) -> Result<f64, StandardError> {
     Ok(uic60_eval_mm(y * 1000.0)?.1)
 }
@@ -507,7 +516,7 @@ struct HalfHead {
     a1: f64,
     a2: f64,
     a3: f64,
-    /// Lengths of the four pieces [mm].
+    /// Lengths of the four pieces \[mm\].
     len: [f64; 4],
 }
 
@@ -525,7 +534,7 @@ impl HalfHead {
         }
     }
 
-    /// Point of piece `k` at fraction `u ∈ [0, 1]` from its crown-side end [mm].
+    /// Point of piece `k` at fraction `u ∈ [0, 1]` from its crown-side end \[mm\].
     fn point(&self, k: usize, u: f64) -> (f64, f64) {
         let on_arc = |cy: f64, cz: f64, r: f64, a0: f64, a1: f64| {
             let a = a0 + (a1 - a0) * u;
@@ -572,7 +581,7 @@ const UIC60_ORDER: [(usize, bool); 8] = [
     (3, false),
 ];
 
-/// Number of points [`uic60_points`] writes for `incl` and `step` [m].
+/// Number of points [`uic60_points`] writes for `incl` and `step` \[m\].
 pub fn uic60_point_count(incl: Inclination, step: f64) -> Result<usize, StandardError> {
     check_step(step)?;
     let (_, omit_gauge, omit_field) = uic60_inclination(incl)?;
@@ -589,13 +598,13 @@ pub fn uic60_point_count(incl: Inclination, step: f64) -> Result<usize, Standard
     Ok(count_usize(n))
 }
 
-/// Writes the UIC60/60E1 head points `(y, z)` [m], inclined by `incl` toward the track centre
+/// Writes the UIC60/60E1 head points `(y, z)` \[m\], inclined by `incl` toward the track centre
 /// (rotation about the crown `(0, 0)`, see the module documentation), from the gauge-side end
 /// to the field-side end with strictly increasing `y`; returns the number of points.
 ///
 /// The head is sampled along its arc length: each piece (flank, R13, R80, half of R300 on each
 /// side) is divided uniformly into `ceil(len/step)` intervals, so the tangent points, the crown
-/// and both ends are exact points and the spacing along the curve is ≤ `step` [m].
+/// and both ends are exact points and the spacing along the curve is ≤ `step` \[m\].
 /// Errors: invalid step, [`StandardError::BufferTooSmall`] (see [`uic60_point_count`]),
 /// [`StandardError::InvalidInclination`] for a non-finite angle, and
 /// [`StandardError::NonMonotone`] when `|θ| > atan(1/20)` or the rotated points are not
@@ -656,7 +665,7 @@ pub fn uic60_points(
     Ok(written)
 }
 
-/// Highest point `(y, z)` [m] of the UIC60/60E1 head inclined by `incl` (rotation about the
+/// Highest point `(y, z)` \[m\] of the UIC60/60E1 head inclined by `incl` (rotation about the
 /// crown as in [`uic60_points`]): the point whose uncanted tangent slope is `−tanθ`, i.e. the
 /// top of the rotated arc directly above its rotated centre. 1:40 → `(7.4977, 0.0937)` mm.
 /// Errors as the inclination checks of [`uic60_points`].
