@@ -471,27 +471,32 @@ fn walk_to_level(
 #[derive(Debug, Clone, Copy)]
 struct SideInfo {
     s_max: f64,
-    /// `t` where `S` starts to rise (end of the `Δr ≡ 0` band); `None` if `S` falls first.
-    t_rise: Option<f64>,
+    /// `Ok(t)`: `t` where `S` starts to rise (end of the `Δr ≡ 0` band, 0 if none, the data end
+    /// if `Δr ≡ 0` to the end); `Err(y)`: `S` falls below 0 first, at `y`.
+    t_rise: Result<f64, f64>,
 }
 
 fn side_info(dr: &DeltaR, z: Zero, side: DisplacementSide) -> SideInfo {
     let mut w = Walker::new(dr, z, side);
     let mut s_max = 0.0f64;
-    let mut t_rise = None;
-    let mut decided = false;
+    let mut t_rise: Option<Result<f64, f64>> = None;
+    let mut t_end = 0.0;
     while let Some(p) = w.next_piece() {
-        if !decided {
+        if t_rise.is_none() {
             if p.ga > 0.0 || p.gb > 0.0 {
-                t_rise = Some(p.ta);
-                decided = true;
+                t_rise = Some(Ok(p.ta));
             } else if p.ga < 0.0 || p.gb < 0.0 {
-                decided = true;
+                t_rise = Some(Err(w.y_of(p.tb)));
             }
         }
         s_max = s_max.max(p.sb());
+        t_end = p.tb;
     }
-    SideInfo { s_max, t_rise }
+    // Δr ≡ 0 up to the data end: the neutral band extends to the end of the data.
+    SideInfo {
+        s_max,
+        t_rise: t_rise.unwrap_or(Ok(t_end)),
+    }
 }
 
 /// Equivalent conicity `tanγe` of the sampled `Δr` for the amplitude `ŷ` [m] (EN 15302
@@ -510,22 +515,9 @@ pub fn equivalent_conicity(dr: &DeltaR, amplitude: f64) -> Result<Conicity, Coni
     let right = side_info(dr, z, DisplacementSide::Positive);
 
     // Neutral band (C → 0⁺ limit).
-    let (tl0, tr0) = match (left.t_rise, right.t_rise) {
-        (Some(a), Some(b)) => (a, b),
-        _ => {
-            // S falls below 0 right away on at least one side (or never rises).
-            let side = if left.t_rise.is_none() {
-                DisplacementSide::Negative
-            } else {
-                DisplacementSide::Positive
-            };
-            let y = match side {
-                DisplacementSide::Negative => z.y - dr.y_step,
-                DisplacementSide::Positive => z.y + dr.y_step,
-            };
-            return Err(ConicityError::Unstable { y });
-        }
-    };
+    // S < 0 right next to y0 (after a possible Δr ≡ 0 band) on either side: unstable.
+    let tl0 = left.t_rise.map_err(|y| ConicityError::Unstable { y })?;
+    let tr0 = right.t_rise.map_err(|y| ConicityError::Unstable { y })?;
     let a0 = 0.5 * (tl0 + tr0);
     if amplitude <= a0 {
         return Ok(Conicity {

@@ -31,8 +31,11 @@ fn case(n: usize) -> (Vec<f64>, f64) {
         .map(|v| v * 1e-3)
         .collect();
     let (y_start_mm, count) = match n {
-        1..=3 => (-6.8, 137),
+        1..=3 | 5 | 9 => (-6.8, 137),
         4 => (-7.1, 143),
+        6 => (-6.9, 138),
+        7 => (-6.8, 136),
+        8 => (-7.1, 142),
         _ => unreachable!(),
     };
     assert_eq!(dr.len(), count, "E{n}: sample count");
@@ -242,4 +245,83 @@ fn klingel_wavelength() {
     let (e, r0) = (1.5, 0.46);
     let klingel = 2.0 * std::f64::consts::PI * (e * r0 / (2.0 * lc)).sqrt();
     assert!((c.wavelength(e, r0) - klingel).abs() < 1e-9 * klingel);
+}
+
+/// E5–E9 have no expected results here (reference.md §6 holds them back as an external check):
+/// smoke test only — every amplitude either computes a plausible value with turning points
+/// inside the data or reports the out-of-range error; E5–E8 (920/918 mm wheels) have y0 ≠ 0.
+#[test]
+fn cases_e5_to_e9_smoke() {
+    let mut summary = String::new();
+    for n in 5..=9 {
+        let (v, y_start) = case(n);
+        let dr = DeltaR::new(&v, y_start, 1e-4).unwrap();
+        let a_max = max_amplitude(&dr).unwrap();
+        let mut line = format!(
+            "E{n}: y0 = {:.4} mm, max ŷ = {:.3} mm, tanγe(ŷ=1..6 mm) =",
+            dr.zero_crossing().unwrap() * 1e3,
+            a_max * 1e3
+        );
+        for amp_mm in [1.0, 2.0, 3.0, 4.0, 5.0, 6.0] {
+            match equivalent_conicity(&dr, amp_mm * 1e-3) {
+                Ok(c) => {
+                    assert!(c.tan_gamma_e.is_finite() && (0.0..1.0).contains(&c.tan_gamma_e));
+                    assert!(c.y_left >= dr.y_start() && c.y_right <= dr.y_end());
+                    line += &format!(" {:.4}", c.tan_gamma_e);
+                }
+                Err(ConicityError::OutOfRange { .. }) => {
+                    assert!(amp_mm * 1e-3 > a_max);
+                    line += " out";
+                }
+                Err(e) => panic!("E{n} ŷ={amp_mm}: {e}"),
+            }
+        }
+        summary += &line;
+        summary.push('\n');
+    }
+    println!("{summary}");
+}
+
+/// Neutral band of half-width w flanked by cones: Δr = 0 for |y| ≤ w, 2λ(y ∓ w) outside.
+/// For ŷ > w: S = λ(|y| − w)², C = λ(ŷ − w)², J = π/√λ (two quarter-ellipses) + 2w/√C (the flat
+/// band), so tanγe = (π/J)² = λ / (1 + 2w/(π(ŷ − w)))². For ŷ ≤ w: tanγe = 0 (neutral band).
+#[test]
+fn neutral_band_with_cones_closed_form() {
+    let (lc, w, step) = (0.2, 1.5e-3, 1e-4);
+    let y_start = -6.8e-3;
+    let v: Vec<f64> = (0..137)
+        .map(|i| {
+            let y = y_start + step * i as f64;
+            let a = y.abs() - w;
+            if a > 0.0 {
+                2.0 * lc * a * y.signum()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let dr = DeltaR::new(&v, y_start, step).unwrap();
+    for k in 1..=30 {
+        let amp = 0.17e-3 * k as f64;
+        let c = equivalent_conicity(&dr, amp).unwrap();
+        if amp <= w {
+            assert!(c.neutral_band && c.tan_gamma_e == 0.0, "ŷ={amp}");
+        } else {
+            let expected = lc / (1.0 + 2.0 * w / (std::f64::consts::PI * (amp - w))).powi(2);
+            assert!(!c.neutral_band);
+            assert!(
+                (c.tan_gamma_e - expected).abs() < 1e-9,
+                "ŷ={amp}: {} vs {expected}",
+                c.tan_gamma_e
+            );
+        }
+    }
+    // Δr ≡ 0 everywhere: neutral within the data, out of range beyond.
+    let zero = vec![0.0; 137];
+    let dr = DeltaR::new(&zero, y_start, step).unwrap();
+    assert!(equivalent_conicity(&dr, 3e-3).unwrap().neutral_band);
+    assert!(matches!(
+        equivalent_conicity(&dr, 7e-3),
+        Err(ConicityError::OutOfRange { .. })
+    ));
 }
