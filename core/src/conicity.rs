@@ -1,8 +1,8 @@
 //! EN 15302 equivalent conicity, nonlinear (integration) method — reference.md §6.
 //!
 //! # Input
-//! The rolling-radius difference `Δr(y) = r_left − r_right` [m] of a rigid wheelset as a function
-//! of its lateral displacement `y` [m] (conventions.md: `y` positive to the left), sampled on a
+//! The rolling-radius difference `Δr(y) = r_left − r_right` \[m\] of a rigid wheelset as a function
+//! of its lateral displacement `y` \[m\] (conventions.md: `y` positive to the left), sampled on a
 //! uniform grid `y_i = y_start + i·y_step` ([`DeltaR`]). Between the samples `Δr` is taken as
 //! **piecewise linear** (linear interpolation); nothing is ever extrapolated beyond the data.
 //!
@@ -53,13 +53,13 @@
 //!
 //! # Annex-C-like linear regression
 //! [`linear_regression_conicity`] returns half the least-squares slope of the samples with
-//! `|y| ≤ ŷ`. It is a quick **[UNVERIFIED]** estimate in the spirit of EN 15302 Annex C; its exact
+//! `|y| ≤ ŷ`. It is a quick **\[UNVERIFIED\]** estimate in the spirit of EN 15302 Annex C; its exact
 //! normative details could not be checked (reference.md §6), do not use it for acceptance.
 
 use crate::math;
 
 /// Usual reporting amplitude `ŷ` of the equivalent conicity, 3 mm (EN 14363 / UIC 518 practice;
-/// reference.md §6 marks it [UNVERIFIED] as an EN 15302 requirement).
+/// reference.md §6 marks it \[UNVERIFIED\] as an EN 15302 requirement).
 pub const DEFAULT_AMPLITUDE: f64 = 0.003;
 
 /// Maximum number of bisection steps on the level `C`.
@@ -90,14 +90,14 @@ pub enum ConicityError {
     /// `S(y) = ∫_{y0}^{y} Δr` becomes negative between `y0` and a turning point (at `y`):
     /// the profile pair is unstable / the problem is ill-posed for this amplitude.
     Unstable {
-        /// Lateral displacement [m] where `S < 0` was met.
+        /// Lateral displacement \[m\] where `S < 0` was met.
         y: f64,
     },
     /// A turning point for the requested amplitude lies outside the `Δr` data.
     OutOfRange {
         /// Side whose data end limits the amplitude.
         side: DisplacementSide,
-        /// Largest amplitude [m] whose turning points lie inside the data.
+        /// Largest amplitude \[m\] whose turning points lie inside the data.
         max_amplitude: f64,
     },
     /// The amplitude falls into a jump of `ŷ(C)` (non-monotone `S`): no level gives it.
@@ -158,7 +158,7 @@ impl<'a> DeltaR<'a> {
     /// Minimum number of samples.
     pub const MIN_SAMPLES: usize = 3;
 
-    /// Validates and wraps the samples `values[i] = Δr(y_start + i·y_step)` [m].
+    /// Validates and wraps the samples `values[i] = Δr(y_start + i·y_step)` \[m\].
     pub fn new(values: &'a [f64], y_start: f64, y_step: f64) -> Result<Self, ConicityError> {
         if !y_start.is_finite() || !y_step.is_finite() || values.iter().any(|v| !v.is_finite()) {
             return Err(ConicityError::NonFinite);
@@ -179,19 +179,19 @@ impl<'a> DeltaR<'a> {
         })
     }
 
-    /// The samples [m].
+    /// The samples \[m\].
     pub fn values(&self) -> &'a [f64] {
         self.values
     }
-    /// Lateral displacement of the first sample [m].
+    /// Lateral displacement of the first sample \[m\].
     pub fn y_start(&self) -> f64 {
         self.y_start
     }
-    /// Grid step [m].
+    /// Grid step \[m\].
     pub fn y_step(&self) -> f64 {
         self.y_step
     }
-    /// Lateral displacement of the last sample [m].
+    /// Lateral displacement of the last sample \[m\].
     pub fn y_end(&self) -> f64 {
         self.y_at(self.values.len().saturating_sub(1))
     }
@@ -250,19 +250,19 @@ struct Zero {
 /// Result of [`equivalent_conicity`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Conicity {
-    /// Equivalent conicity `tanγe` [-].
+    /// Equivalent conicity `tanγe` \[-\].
     pub tan_gamma_e: f64,
-    /// Requested amplitude `ŷ = (y_right − y_left)/2` [m].
+    /// Requested amplitude `ŷ = (y_right − y_left)/2` \[m\].
     pub amplitude: f64,
-    /// Zero of `Δr` used as origin of `S` [m].
+    /// Zero of `Δr` used as origin of `S` \[m\].
     pub y0: f64,
-    /// Turning point `y_l < y0` [m] (neutral band: left edge of the band).
+    /// Turning point `y_l < y0` \[m\] (neutral band: left edge of the band).
     pub y_left: f64,
-    /// Turning point `y_r > y0` [m] (neutral band: right edge of the band).
+    /// Turning point `y_r > y0` \[m\] (neutral band: right edge of the band).
     pub y_right: f64,
-    /// Level `C = S(y_l) = S(y_r)` [m²] (0 in the neutral band).
+    /// Level `C = S(y_l) = S(y_r)` \[m²\] (0 in the neutral band).
     pub level: f64,
-    /// `J = ∫_{y_l}^{y_r} dy/√(C − S(y))` [-]; `tanγe = (π/J)²`; `+∞` in the neutral band.
+    /// `J = ∫_{y_l}^{y_r} dy/√(C − S(y))` \[-\]; `tanγe = (π/J)²`; `+∞` in the neutral band.
     pub half_wave_integral: f64,
     /// `true` if `ŷ` does not exceed the half-width of a band with `Δr ≡ 0` around `y0`:
     /// no restoring conicity, `tanγe = 0`, infinite wavelength (see the module docs).
@@ -270,12 +270,12 @@ pub struct Conicity {
 }
 
 impl Conicity {
-    /// Kinematic (Klingel) wavelength `λ = J √(2 e r0)` [m] for the distance between contact
-    /// points `e` [m] and the nominal rolling radius `r0` [m]; `+∞` in the neutral band.
+    /// Kinematic (Klingel) wavelength `λ = J √(2 e r0)` \[m\] for the distance between contact
+    /// points `e` \[m\] and the nominal rolling radius `r0` \[m\]; `+∞` in the neutral band.
     pub fn wavelength(&self, e: f64, r0: f64) -> f64 {
         self.half_wave_integral * math::sqrt(2.0 * e * r0)
     }
-    /// Half of [`Conicity::wavelength`] [m].
+    /// Half of [`Conicity::wavelength`] \[m\].
     pub fn half_wavelength(&self, e: f64, r0: f64) -> f64 {
         0.5 * self.wavelength(e, r0)
     }
@@ -499,7 +499,7 @@ fn side_info(dr: &DeltaR, z: Zero, side: DisplacementSide) -> SideInfo {
     }
 }
 
-/// Equivalent conicity `tanγe` of the sampled `Δr` for the amplitude `ŷ` [m] (EN 15302
+/// Equivalent conicity `tanγe` of the sampled `Δr` for the amplitude `ŷ` \[m\] (EN 15302
 /// nonlinear method, see the module docs). Use [`DEFAULT_AMPLITUDE`] for the usual 3 mm.
 pub fn equivalent_conicity(dr: &DeltaR, amplitude: f64) -> Result<Conicity, ConicityError> {
     if !amplitude.is_finite() {
@@ -596,7 +596,7 @@ pub fn equivalent_conicity(dr: &DeltaR, amplitude: f64) -> Result<Conicity, Coni
     })
 }
 
-/// Largest amplitude [m] whose turning points both lie inside the `Δr` data.
+/// Largest amplitude \[m\] whose turning points both lie inside the `Δr` data.
 pub fn max_amplitude(dr: &DeltaR) -> Result<f64, ConicityError> {
     match equivalent_conicity(dr, f64::MAX) {
         Err(ConicityError::OutOfRange { max_amplitude, .. }) => Ok(max_amplitude),
@@ -605,7 +605,7 @@ pub fn max_amplitude(dr: &DeltaR) -> Result<f64, ConicityError> {
     }
 }
 
-/// **[UNVERIFIED] Annex-C-like estimate**: half the least-squares slope of the `Δr` samples with
+/// **\[UNVERIFIED\] Annex-C-like estimate**: half the least-squares slope of the `Δr` samples with
 /// `|y| ≤ ŷ` (at least two samples). Not the normative EN 15302 method; see the module docs.
 pub fn linear_regression_conicity(dr: &DeltaR, amplitude: f64) -> Result<f64, ConicityError> {
     if !amplitude.is_finite() {

@@ -1,8 +1,8 @@
 //! EN 15313 / UIC 510-2 wheel profile measures Sd, Sh, qR — reference.md §7.
 //!
 //! The profile is given as a height closure `height(y) = z` in the wheel-profile frame of
-//! `docs/conventions.md`: `y` [m] toward the field side, origin at the running circle 70 mm from
-//! the flange back (the inner face, at `y = −0.070`), `z` [m] up, so the flange hangs down and
+//! `docs/conventions.md`: `y` \[m\] toward the field side, origin at the running circle 70 mm from
+//! the flange back (the inner face, at `y = −0.070`), `z` \[m\] up, so the flange hangs down and
 //! the **flange tip is the minimum of `z`** between the inner face and the running circle. The
 //! closure makes this module independent of the profile representation.
 //!
@@ -25,16 +25,16 @@
 
 use crate::math;
 
-/// Lateral position of the flange back (inner face) in the profile frame [m] (conventions.md).
+/// Lateral position of the flange back (inner face) in the profile frame \[m\] (conventions.md).
 pub const FLANGE_BACK_Y: f64 = -0.070;
-/// Height of the Sd reference point radially outward of the tread datum [m].
+/// Height of the Sd reference point radially outward of the tread datum \[m\].
 pub const SD_LEVEL_BELOW_DATUM: f64 = 0.010;
-/// Height of the qR reference point radially inward of the flange tip [m].
+/// Height of the qR reference point radially inward of the flange tip \[m\].
 pub const QR_LEVEL_ABOVE_TIP: f64 = 0.002;
-/// Sampling step used to bracket the tip and the flank levels [m] (0.05 mm).
+/// Sampling step used to bracket the tip and the flank levels \[m\] (0.05 mm).
 pub const SAMPLE_STEP: f64 = 5e-5;
 
-/// Final bracket width of the golden-section and bisection refinements [m].
+/// Final bracket width of the golden-section and bisection refinements \[m\].
 const REFINE_TOL: f64 = 1e-12;
 /// Maximum number of samples of one bracketing scan (`0.070 / SAMPLE_STEP` plus margin).
 const MAX_SAMPLES: usize = 4000;
