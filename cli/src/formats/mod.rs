@@ -123,7 +123,7 @@ impl ProfileData {
 
 /// What [`function_section`] removed from [`ProfileData::points_mm`].
 ///
-/// `dropped_before + kept + dropped_after + duplicates == points_mm.len()`.
+/// `dropped_before + kept + dropped_after + duplicates + backsteps == points_mm.len()`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Trim {
     /// Points before the kept run (after duplicate removal).
@@ -132,6 +132,9 @@ pub struct Trim {
     pub dropped_after: usize,
     /// Consecutive exact duplicate points removed first (anywhere in the profile).
     pub duplicates: usize,
+    /// Points removed because they step back in `y` by at most the tolerance of
+    /// [`function_section_tol`] (always 0 for [`function_section`]).
+    pub backsteps: usize,
 }
 
 /// Errors of the profile readers and writers. The `Display` text always names the file and,
@@ -314,13 +317,29 @@ pub fn read_profile(path: &Path, kind: Option<ProfileKind>) -> Result<ProfileDat
 /// the caller can warn. Errors if the running surface cannot be located or the run has fewer
 /// than [`MIN_POINTS`] points.
 pub fn function_section(data: &ProfileData) -> Result<(Vec<[f64; 2]>, Trim), FormatError> {
+    function_section_tol(data, 0.0)
+}
+
+/// [`function_section`] with a noise tolerance: after the duplicate removal, a point whose `y`
+/// is not larger than that of the previous kept point, but by at most `backstep_tol_mm`, is
+/// removed (counted in [`Trim::backsteps`]) instead of ending the run. Measured MiniProf
+/// profiles contain such 0.01 mm reversals (`avg_HR.BAN` loses its whole gauge face without
+/// this); a tolerance of the order of the measurement resolution (0.01…0.05 mm) is
+/// appropriate. `backstep_tol_mm <= 0` (or NaN) is exactly [`function_section`].
+pub fn function_section_tol(
+    data: &ProfileData,
+    backstep_tol_mm: f64,
+) -> Result<(Vec<[f64; 2]>, Trim), FormatError> {
     let mut pts: Vec<[f64; 2]> = Vec::with_capacity(data.points_mm.len());
     let mut duplicates = 0usize;
+    let mut backsteps = 0usize;
     for p in &data.points_mm {
-        if pts.last() == Some(p) {
-            duplicates += 1;
-        } else {
-            pts.push(*p);
+        match pts.last() {
+            Some(l) if l == p => duplicates += 1,
+            Some(l) if backstep_tol_mm > 0.0 && p[0] <= l[0] && l[0] - p[0] <= backstep_tol_mm => {
+                backsteps += 1
+            }
+            _ => pts.push(*p),
         }
     }
     let n = pts.len();
@@ -386,6 +405,7 @@ pub fn function_section(data: &ProfileData) -> Result<(Vec<[f64; 2]>, Trim), For
         dropped_before: start,
         dropped_after: n - 1 - end,
         duplicates,
+        backsteps,
     };
     Ok((kept, trim))
 }
