@@ -615,6 +615,15 @@ fn plain_variants() {
     // no kind and no clear shape: error asking for the kind
     let e = read_profile(&f.0, None).unwrap_err().to_string();
     assert!(e.contains("give the kind"), "{e}");
+    // the Manchester .prw (blank lines before header.begin) as .txt is sniffed as SIMPACK
+    let src = std::fs::read_to_string(reference("profiles/standard/MBench_S1002_v3.prw")).unwrap();
+    let f = Temp::new("s1002.txt", &src);
+    let d = read_profile(&f.0, None).unwrap();
+    assert_eq!((d.format, d.kind), (Format::SimpackPrw, ProfileKind::Wheel));
+    assert_eq!(
+        d.points_mm,
+        load("profiles/standard/MBench_S1002_v3.prw").points_mm
+    );
     // MiniProf content in a .txt is sniffed (kind guessed from the 140 mm extent)
     let src = std::fs::read_to_string(reference("profiles/measured/whl_left_iter288.whl")).unwrap();
     let f = Temp::new("miniprof.txt", &src);

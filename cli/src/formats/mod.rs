@@ -211,38 +211,31 @@ enum Family {
 
 /// Content sniffing for files whose extension does not decide the format.
 fn sniff(text: &str) -> Family {
+    let simpack = text.lines().any(|l| {
+        let t = l.trim().to_ascii_lowercase();
+        matches!(t.as_str(), "header.begin" | "spline.begin" | "point.begin")
+    });
+    if simpack {
+        return Family::Simpack;
+    }
+    if text
+        .lines()
+        .take(3)
+        .any(|l| l.contains("MINIPROF") || l.trim_start().starts_with("#MINIWHEELPROF"))
+    {
+        return Family::MiniProf;
+    }
+    // a MiniProf-for-Windows header: Key=Value lines up to the first blank line
     let mut kv_lines = 0usize;
     let mut miniprof_keys = false;
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim();
-        let tl = t.to_ascii_lowercase();
-        if matches!(tl.as_str(), "header.begin" | "spline.begin" | "point.begin") {
-            return Family::Simpack;
-        }
-        if i < 3 && (t.contains("MINIPROF") || t.starts_with("#MINIWHEELPROF")) {
-            return Family::MiniProf;
-        }
-        if t.is_empty() {
-            // end of a MiniProf header
-            if kv_lines >= 3 && miniprof_keys {
-                return Family::MiniProf;
-            }
-            if i > 0 {
-                break;
-            }
-            continue;
-        }
-        if let Some((k, _)) = t.trim_matches('"').split_once('=') {
+    for line in text.lines().take_while(|l| !l.trim().is_empty()) {
+        if let Some((k, _)) = line.trim().trim_matches('"').split_once('=') {
             kv_lines += 1;
             let k = k.trim().to_ascii_lowercase();
-            if matches!(
+            miniprof_keys |= matches!(
                 k.as_str(),
                 "xypoints" | "columndef" | "mptypeno" | "xoffset" | "programname" | "mpserno"
-            ) {
-                miniprof_keys = true;
-            }
-        } else if i > 200 {
-            break;
+            );
         }
     }
     if kv_lines >= 3 && miniprof_keys {
