@@ -1161,3 +1161,85 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::ProfileKind;
+
+    type P = Profile<1024>;
+
+    /// Cylindrical wheel on a rail with a circular crown of radius R: a single Hertzian contact
+    /// with A = 1/(2 r0), B = 1/(2R). The Winkler solution must reproduce Hertz's approach (its
+    /// calibration) and put the patch at the crown; the patch width must exceed the Hertz
+    /// ellipse's 2b (a Winkler layer has no lateral spreading: width = 2b·√2 for a circle
+    /// analogue, 2√(δ/B) in general).
+    #[test]
+    fn single_hertz_contact_gets_the_hertz_approach() {
+        let mut w = [(0.0, 0.0); 601];
+        for (i, p) in w.iter_mut().enumerate() {
+            *p = (-0.03 + 1e-4 * i as f64, 0.0);
+        }
+        let wheel = P::from_points(ProfileKind::Wheel, &w).unwrap();
+        let radius = 0.3;
+        let mut r = [(0.0, 0.0); 801];
+        for (i, p) in r.iter_mut().enumerate() {
+            let u = -0.04 + 1e-4 * i as f64;
+            *p = (u, math::sqrt(radius * radius - u * u) - radius);
+        }
+        let rail = P::from_points(ProfileKind::Rail, &r).unwrap();
+        let mr = MountedRail::new(&rail, 0.0, 0.002).unwrap();
+        // Put the crown under the running circle: gauge point at y_g, so choose the gauge so
+        // that u(s = 0) = 0: 0.75 − g/2 + y_g = 0.
+        let track = TrackGeometry {
+            gauge: 2.0 * (0.75 + mr.y_gauge()),
+            rail_inclination: 0.0,
+            gauge_depth: 0.002,
+        };
+        let params = DetectionParams::default();
+        let g = ContactGeometry::new(
+            [&wheel, &wheel],
+            [&mr, &mr],
+            WheelsetGeometry::default(),
+            &track,
+            params,
+        )
+        .unwrap();
+        let mut work: ContactWork<1024, 1024> = ContactWork::new();
+        let load = 50e3;
+        let c = g.solve(0.0, [load, load], 0.0, &mut work).unwrap();
+        let hz = hertz::solve(
+            1.0 / (2.0 * 0.46),
+            1.0 / (2.0 * radius),
+            load,
+            &params.material,
+            &params.hertz_limits,
+        )
+        .unwrap();
+        for side in Side::BOTH {
+            let wc = c.wheel(side);
+            assert_eq!(wc.rigid.len(), 1);
+            let p = wc.rigid[0];
+            assert!(p.y_wheel.abs() < 1e-9 && p.y_rail.abs() < 1e-9, "{p:?}");
+            assert!(p.angle.abs() < 1e-9);
+            assert_eq!(wc.flexible.len(), 1);
+            let f = wc.flexible[0];
+            assert!(
+                (wc.approach / hz.approach - 1.0).abs() < 2e-3,
+                "{} {}",
+                wc.approach,
+                hz.approach
+            );
+            assert!((f.load - load).abs() < 1e-6 * load);
+            assert!(f.y_wheel.abs() < 1e-7, "{f:?}");
+            let width = 2.0 * math::sqrt(wc.approach / hz.curv_b);
+            assert!(
+                (f.width / width - 1.0).abs() < 0.02,
+                "{} {}",
+                f.width,
+                width
+            );
+            assert!(f.width > 2.0 * hz.b);
+        }
+    }
+}

@@ -464,6 +464,9 @@ mod tests {
             den += z[i] * z[i];
         }
         let gain = num / den;
-        assert!((gain - 1.0 / (1.0 + 1.0 / 256.0)).abs() < 0.01, "gain {gain}");
+        assert!(
+            (gain - 1.0 / (1.0 + 1.0 / 256.0)).abs() < 0.01,
+            "gain {gain}"
+        );
     }
 }
