@@ -55,6 +55,15 @@ use crate::wheelset::{Side, TrackGeometry, WheelsetGeometry};
 pub const MAX_CONTACTS: usize = 4;
 /// Maximum number of local-minimum candidates examined per wheel.
 const MAX_CANDIDATES: usize = 16;
+/// Coarse-gap window above the separation within which minima are refined [m]: far above the
+/// coarse-grid error `g''·Δ²/8` (< 1 µm), and the margin that lets a small roll update skip
+/// the verification rescan (see [`ROLL_RESCAN`]).
+const CANDIDATE_SLACK: f64 = 50e-6;
+/// A roll update smaller than this [rad] keeps the candidate set of the previous scan: a point
+/// outside the window would have to approach the minimum by more than [`CANDIDATE_SLACK`], i.e.
+/// have a gap sensitivity `|dg/dφ|` above 5 m/rad, which needs rail slopes above ~10 under the
+/// wheel within 50 µm of contact (a near-vertical flank) — not a contact a wheel reaches.
+const ROLL_RESCAN: f64 = 1e-5;
 
 /// Errors of the contact module.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -202,7 +211,7 @@ fn refine_extremum<const N: usize>(p: &Profile<N>, i: usize, max: bool) -> (f64,
 /// Tunable parameters of contact detection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectionParams {
-    /// Step of the coarse scan of the gap along the wheel profile [m] (default 0.25 mm).
+    /// Step of the coarse scan of the gap along the wheel profile [m] (default 0.5 mm).
     /// Local minima closer than about two steps may merge; each minimum is then refined to
     /// sub-grid precision on the splines.
     pub grid_step: f64,
@@ -221,7 +230,7 @@ pub struct DetectionParams {
 impl Default for DetectionParams {
     fn default() -> Self {
         Self {
-            grid_step: 0.25e-3,
+            grid_step: 0.5e-3,
             fine_step: 0.1e-3,
             separation: 0.1e-3,
             material: Material::default(),
@@ -447,28 +456,75 @@ impl<'p, const N: usize> Cursor<'p, N> {
     fn new(p: &'p Profile<N>) -> Self {
         Self { p, i: 0 }
     }
+    /// Position the cursor on the interval containing `t`; `false` outside the profile.
+    /// Galloping search from the last interval (O(log distance)), so monotone sweeps with any
+    /// step cost O(1) per evaluation.
     #[inline]
-    fn eval(&mut self, t: f64) -> Option<crate::spline::SplineValue> {
+    fn seek(&mut self, t: f64) -> bool {
         let y = self.p.y();
         if !self.p.contains(t) {
-            return None;
+            return false;
         }
         let last = y.len().saturating_sub(2);
-        // Walk at most a few intervals forward from the last one; otherwise binary search.
-        let mut found = false;
-        if y.get(self.i).is_some_and(|&v| v <= t) {
-            for _ in 0..4 {
-                if self.i >= last || y.get(self.i + 1).is_none_or(|&v| v > t) {
-                    found = true;
-                    break;
+        let i = self.i.min(last);
+        // Fast paths: same interval or the next one (the common case of a monotone sweep).
+        if let Some(w) = y.get(i..i + 3) {
+            if w[0] <= t {
+                if t < w[1] {
+                    self.i = i;
+                    return true;
                 }
-                self.i += 1;
+                if t < w[2] {
+                    self.i = i + 1;
+                    return true;
+                }
             }
         }
-        if !found {
+        let at = |k: usize| y.get(k).copied().unwrap_or(f64::INFINITY);
+        if at(i) <= t {
+            // Forward: find the first k > i with y[k] > t, galloping.
+            let mut lo = i;
+            let mut step = 1usize;
+            let mut hi = i + 1;
+            while hi <= last && at(hi) <= t {
+                lo = hi;
+                hi = i + step * 2;
+                step *= 2;
+            }
+            let hi = hi.min(last + 1);
+            // Invariant: y[lo] <= t, and y[hi] > t or hi == last + 1.
+            let (mut a, mut b) = (lo, hi);
+            while b - a > 1 {
+                let mid = a + (b - a) / 2;
+                if at(mid) <= t {
+                    a = mid;
+                } else {
+                    b = mid;
+                }
+            }
+            self.i = a.min(last);
+        } else {
             self.i = self.p.interval(t);
         }
-        self.p.eval_on(self.i, t)
+        true
+    }
+
+    #[inline]
+    fn eval(&mut self, t: f64) -> Option<crate::spline::SplineValue> {
+        if self.seek(t) {
+            self.p.eval_on(self.i, t)
+        } else {
+            None
+        }
+    }
+
+    #[inline]
+    fn value(&mut self, t: f64) -> Option<f64> {
+        if self.seek(t) {
+            self.p.value_on(self.i, t)
+        } else {
+            None
+        }
     }
 }
 
@@ -604,11 +660,11 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             let zw = zwheel - r0;
             let x = dhalf + s;
             let u = off + x * cp - zw * sp;
-            if let (Some(rv), Some(ss), Some(gg)) =
-                (rc.eval(u), scan.s.get_mut(n), scan.gap.get_mut(n))
+            if let (Some(zr), Some(ss), Some(gg)) =
+                (rc.value(u), scan.s.get_mut(n), scan.gap.get_mut(n))
             {
                 *ss = s;
-                *gg = base + x * sp + zw * cp - rv.value;
+                *gg = base + x * sp + zw * cp - zr;
                 n += 1;
             }
         };
@@ -640,8 +696,8 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             let mut wc = Cursor::new(w);
             for k in 0..count {
                 let s = lo + step * k as f64;
-                if let Some(wv) = wc.eval(s) {
-                    push(s, wv.value, &mut rc);
+                if let Some(zw) = wc.value(s) {
+                    push(s, zw, &mut rc);
                 }
             }
         }
@@ -670,7 +726,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             g < gl && g <= gr
         };
         let gmin = gap.iter().copied().fold(f64::INFINITY, f64::min);
-        let keep = gmin + self.params.separation + 1e-5;
+        let keep = gmin + self.params.separation + CANDIDATE_SLACK;
         for i in 0..n {
             if gap[i] > keep || !is_min(i) {
                 continue;
@@ -846,7 +902,16 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             if lifted {
                 break;
             }
+            let scanned_at = roll;
             roll = self.solve_roll(y, roll, &mut cands)?;
+            if math::abs(roll - scanned_at) < ROLL_RESCAN {
+                // The refined candidates already hold their gaps at the new roll.
+                cands
+                    .iter_mut()
+                    .for_each(|c| c.sort_unstable_by(|x, y| x.gap.total_cmp(&y.gap)));
+                converged = true;
+                break;
+            }
             let before = [cands[0].first().map(|c| c.s), cands[1].first().map(|c| c.s)];
             // Rescan at the new roll: candidates may appear or vanish.
             scan_both(roll, &mut cands, work);
@@ -1062,14 +1127,14 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         // The vertical approach of a single Hertzian contact is δ_H / cos γ; sample up to a cap
         // above that and grow the cap until it brackets the solution.
         let h = pose.h;
-        let mut cap = 2.0 * hz.approach / cg.max(0.05) + 1e-6;
+        let mut cap = 1.25 * hz.approach / cg.max(0.05) + 0.2e-6;
         let mut grow = 0;
         loop {
             self.sample_fine(side, pose, h, cap, scan);
             if force(cap, scan).0 >= load {
                 break;
             }
-            cap *= 2.0;
+            cap *= 1.5;
             grow += 1;
             if grow > 40 {
                 return Err(ContactError::NoConvergence);

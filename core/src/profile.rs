@@ -256,6 +256,11 @@ impl<const N: usize> Profile<N> {
         spline::eval_on(self.y(), self.z(), self.second_derivatives(), i, y)
     }
 
+    /// Height only on a known interval `i` (see [`Profile::eval_on`]).
+    pub fn value_on(&self, i: usize, y: f64) -> Option<f64> {
+        spline::value_on(self.y(), self.z(), self.second_derivatives(), i, y)
+    }
+
     /// Index of the spline interval containing `y` (clamped to the end intervals).
     pub fn interval(&self, y: f64) -> usize {
         spline::interval(self.y(), y)

@@ -175,6 +175,18 @@ pub fn eval_on(x: &[f64], f: &[f64], m: &[f64], i: usize, t: f64) -> Option<Spli
     })
 }
 
+/// Value only of the spline `(x, f, m)` on interval `i` at `t` (cheaper than [`eval_on`]).
+#[inline]
+pub fn value_on(x: &[f64], f: &[f64], m: &[f64], i: usize, t: f64) -> Option<f64> {
+    let (x0, x1) = (*x.get(i)?, *x.get(i + 1)?);
+    let (f0, f1) = (*f.get(i)?, *f.get(i + 1)?);
+    let (m0, m1) = (*m.get(i)?, *m.get(i + 1)?);
+    let h = x1 - x0;
+    let b = (t - x0) / h;
+    let a = 1.0 - b;
+    Some(a * f0 + b * f1 + ((a * a - 1.0) * a * m0 + (b * b - 1.0) * b * m1) * (h * h) / 6.0)
+}
+
 /// Evaluate the spline `(x, f, m)` at `t` (binary search for the interval; outside the knots
 /// the end cubic is continued).
 #[inline]
