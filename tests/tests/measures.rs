@@ -1,0 +1,24 @@
+//! EN 15313 wheel measures of the new S1002 wheel (reference.md §7): Sd = 32.500 mm,
+//! Sh = 28.000 mm, qR = 10.794 mm, from the project's own analytic S1002 through a core profile.
+
+use wearcore::measures::wheel_measures;
+use wearcore::profile::{Profile, ProfileKind};
+use wearcore::standard;
+
+#[test]
+fn new_s1002_measures() {
+    // Directly on the analytic definition.
+    let m = wheel_measures(|y| standard::s1002_z(y).unwrap_or(f64::NAN), -0.070, 0.060).unwrap();
+    assert!((m.sd * 1e3 - 32.500).abs() < 1e-3, "{m:?}");
+    assert!((m.sh * 1e3 - 28.000).abs() < 1e-3, "{m:?}");
+    assert!((m.qr * 1e3 - 10.794).abs() < 1e-3, "{m:?}");
+    assert!((m.tip_y * 1e3 + 55.0).abs() < 1e-2, "{m:?}");
+    // Through a spline profile of the blended points (what the CLI and the wear loop use).
+    let mut buf = vec![(0.0, 0.0); 4096];
+    let n = standard::s1002_blended_points(0.1e-3, &mut buf).unwrap();
+    let p = Profile::<4096>::from_points(ProfileKind::Wheel, &buf[..n]).unwrap();
+    let q = wheel_measures(|y| p.height(y).unwrap_or(f64::NAN), p.y_min(), p.y_max()).unwrap();
+    for (a, b) in [(q.sd, m.sd), (q.sh, m.sh), (q.qr, m.qr)] {
+        assert!((a - b).abs() < 1e-6, "{q:?} vs {m:?}");
+    }
+}
