@@ -64,6 +64,8 @@ const CANDIDATE_SLACK: f64 = 50e-6;
 /// have a gap sensitivity `|dg/dφ|` above 5 m/rad, which needs rail slopes above ~10 under the
 /// wheel within 50 µm of contact (a near-vertical flank) — not a contact a wheel reaches.
 const ROLL_RESCAN: f64 = 1e-5;
+/// Minimum number of fine Winkler samples per interpenetration region.
+const MIN_FINE_SAMPLES: usize = 32;
 
 /// Errors of the contact module.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -215,8 +217,9 @@ pub struct DetectionParams {
     /// Local minima closer than about two steps may merge; each minimum is then refined to
     /// sub-grid precision on the splines.
     pub grid_step: f64,
-    /// Step of the fine sampling inside interpenetration regions for the Winkler integrals [m]
-    /// (default 0.1 mm; midpoint rule). It is enlarged automatically if a region would exceed the workspace.
+    /// Largest step of the fine sampling inside interpenetration regions for the Winkler
+    /// integrals [m] (default 0.25 mm; midpoint rule, at least 32 samples per region, so narrow
+    /// flange patches are sampled more finely). It is enlarged automatically if a region would exceed the workspace.
     pub fine_step: f64,
     /// Candidates whose rigid gap exceeds the wheel's minimum gap by at most this much are
     /// reported [m]. Default 0.1 mm, about the Hertz approach of a 10 kN wheel load.
@@ -231,7 +234,7 @@ impl Default for DetectionParams {
     fn default() -> Self {
         Self {
             grid_step: 0.5e-3,
-            fine_step: 0.1e-3,
+            fine_step: 0.25e-3,
             separation: 0.1e-3,
             material: Material::default(),
             hertz_limits: HertzLimits::default(),
@@ -439,8 +442,6 @@ struct GapEval {
     dgap: f64,
     d2gap: f64,
     u: f64,
-    rail_slope: f64,
-    wheel_z: f64,
 }
 
 type Cands = heapless::Vec<Candidate, MAX_CANDIDATES>;
@@ -457,8 +458,8 @@ impl<'p, const N: usize> Cursor<'p, N> {
         Self { p, i: 0 }
     }
     /// Position the cursor on the interval containing `t`; `false` outside the profile.
-    /// Galloping search from the last interval (O(log distance)), so monotone sweeps with any
-    /// step cost O(1) per evaluation.
+    /// The same or the next interval is checked first (monotone sweeps); otherwise the
+    /// profile's bucket index gives the interval in O(1) on average.
     #[inline]
     fn seek(&mut self, t: f64) -> bool {
         let y = self.p.y();
@@ -480,32 +481,7 @@ impl<'p, const N: usize> Cursor<'p, N> {
                 }
             }
         }
-        let at = |k: usize| y.get(k).copied().unwrap_or(f64::INFINITY);
-        if at(i) <= t {
-            // Forward: find the first k > i with y[k] > t, galloping.
-            let mut lo = i;
-            let mut step = 1usize;
-            let mut hi = i + 1;
-            while hi <= last && at(hi) <= t {
-                lo = hi;
-                hi = i + step * 2;
-                step *= 2;
-            }
-            let hi = hi.min(last + 1);
-            // Invariant: y[lo] <= t, and y[hi] > t or hi == last + 1.
-            let (mut a, mut b) = (lo, hi);
-            while b - a > 1 {
-                let mid = a + (b - a) / 2;
-                if at(mid) <= t {
-                    a = mid;
-                } else {
-                    b = mid;
-                }
-            }
-            self.i = a.min(last);
-        } else {
-            self.i = self.p.interval(t);
-        }
+        self.i = self.p.interval(t);
         true
     }
 
@@ -607,8 +583,6 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             dgap: dz - rv.slope * du,
             d2gap: d2z - rv.second * du * du - rv.slope * d2u,
             u,
-            rail_slope: rv.slope,
-            wheel_z: wv.value,
         })
     }
 
@@ -1054,10 +1028,16 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         let mut wc = Cursor::new(w);
         let mut rc = Cursor::new(&rail.profile);
         let r0 = self.wheelset.nominal_radius;
+        let dhalf = self.wheelset.running_circle_half_spacing();
+        let (sp, cp) = (pose.sin_phi, pose.cos_phi);
+        let off = pose.y - 0.5 * self.gauge + rail.y_gauge;
+        let base = pose.h + r0 + rail.z_top;
         let mut nf = 0usize;
         for (run, &(a, b)) in ranges.iter().enumerate() {
             let (s0, s1) = (scan.s[a], scan.s[b]);
-            let m = ((s1 - s0) / step) as usize + 1;
+            // At most `step` apart, and at least MIN_FINE_SAMPLES cells per region, so narrow
+            // (flange) patches are resolved as finely as wide (tread) ones relative to their size.
+            let m = (((s1 - s0) / step) as usize + 1).max(MIN_FINE_SAMPLES);
             let ds = (s1 - s0) / m as f64;
             // Midpoint samples of m cells: each carries a strip of width ds.
             for j in 0..m {
@@ -1065,15 +1045,19 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
                     break;
                 }
                 let s = s0 + ds * (j as f64 + 0.5);
-                let Some(e) = self.gap_with(pose, rail, &mut wc, &mut rc, s) else {
-                    continue;
-                };
-                let cg = 1.0 / math::sqrt(1.0 + e.rail_slope * e.rail_slope);
-                let r = r0 - e.wheel_z;
+                // Gap, rail slope and wheel height (no second derivatives needed here).
+                let Some(zwv) = wc.value(s) else { continue };
+                let x = dhalf + s;
+                let zw = zwv - r0;
+                let u = off + x * cp - zw * sp;
+                let Some(rv) = rc.eval(u) else { continue };
+                let gap = base + x * sp + zw * cp - rv.value;
+                let cg = 1.0 / math::sqrt(1.0 + rv.slope * rv.slope);
+                let r = r0 - zwv;
                 let a_long = cg / (2.0 * r);
                 scan.fs[nf] = s;
-                scan.fu[nf] = e.u;
-                scan.fgap[nf] = e.gap;
+                scan.fu[nf] = u;
+                scan.fgap[nf] = gap;
                 scan.fcos[nf] = cg;
                 scan.fcoef[nf] = (4.0 / 3.0) * ds / (math::sqrt(a_long) * cg);
                 scan.frun[nf] = run as u16;

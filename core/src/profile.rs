@@ -97,6 +97,11 @@ pub struct Profile<const N: usize> {
     y: [f64; N],
     z: [f64; N],
     m: [f64; N],
+    /// Bucket index for O(1) interval search: `len` equal buckets over `[y_min, y_max]`;
+    /// `index[b]` is the interval containing the bucket's left end.
+    index: [u32; N],
+    /// `len / (y_max − y_min)`: buckets per metre.
+    bucket_scale: f64,
 }
 
 impl<const N: usize> core::fmt::Debug for Profile<N> {
@@ -178,6 +183,8 @@ impl<const N: usize> Profile<N> {
             y: [0.0; N],
             z: [0.0; N],
             m: [0.0; N],
+            index: [0; N],
+            bucket_scale: 0.0,
         }
     }
 
@@ -198,7 +205,26 @@ impl<const N: usize> Profile<N> {
             &mut self.m[..n],
             &mut scratch[..n],
         )?;
+        self.build_index();
         Ok(self)
+    }
+
+    fn build_index(&mut self) {
+        let n = self.len;
+        if n < 2 || n > u32::MAX as usize {
+            self.bucket_scale = 0.0;
+            return;
+        }
+        let (y0, y1) = (self.y[0], self.y[n - 1]);
+        self.bucket_scale = n as f64 / (y1 - y0);
+        let mut i = 0usize;
+        for b in 0..n {
+            let t = y0 + b as f64 / self.bucket_scale;
+            while i + 2 < n && self.y[i + 1] <= t {
+                i += 1;
+            }
+            self.index[b] = i as u32;
+        }
     }
 
     /// Kind of the profile.
@@ -261,8 +287,31 @@ impl<const N: usize> Profile<N> {
         spline::value_on(self.y(), self.z(), self.second_derivatives(), i, y)
     }
 
-    /// Index of the spline interval containing `y` (clamped to the end intervals).
+    /// Index of the spline interval containing `y` (clamped to the end intervals). O(1) on
+    /// average through a bucket index (one bucket per knot), with a binary-search fallback.
     pub fn interval(&self, y: f64) -> usize {
+        let n = self.len;
+        if n < 2 || self.bucket_scale <= 0.0 || y.is_nan() {
+            return spline::interval(self.y(), y);
+        }
+        let last = n - 2;
+        let f = (y - self.y[0]) * self.bucket_scale;
+        if f <= 0.0 {
+            return 0;
+        }
+        let b = if f >= (n - 1) as f64 {
+            n - 1
+        } else {
+            f as usize
+        };
+        let mut i = (self.index[b] as usize).min(last);
+        // The bucket starts inside interval i; y lies at most a few knots further.
+        for _ in 0..8 {
+            if i >= last || self.y[i + 1] > y {
+                return i;
+            }
+            i += 1;
+        }
         spline::interval(self.y(), y)
     }
 
@@ -353,6 +402,7 @@ impl<const N: usize> Profile<N> {
             &mut p.m[..n],
             work,
         )?;
+        p.build_index();
         Ok(p)
     }
 
@@ -496,6 +546,28 @@ mod tests {
         assert_eq!(p.y(), &[0.0, 1.0, 2.0, 3.0]);
         assert_eq!(p.z(), &[0.0, 1.0, 2.0, 3.0]);
         assert!(p.height(3.5).is_none());
+    }
+
+    #[test]
+    fn bucket_index_agrees_with_binary_search() {
+        // Strongly non-uniform knots (cubic spacing) and a uniform profile.
+        let mut pts = [(0.0, 0.0); 300];
+        for (i, p) in pts.iter_mut().enumerate() {
+            let t = i as f64 / 299.0 - 0.5;
+            *p = (t * t * t + 0.01 * t, math::sin(7.0 * t));
+        }
+        let a = P::from_points(ProfileKind::Rail, &pts).unwrap();
+        let b = a.resampled(1e-3).unwrap();
+        for p in [&a, &b] {
+            let (y0, y1) = (p.y_min(), p.y_max());
+            for k in 0..=5000 {
+                let t = y0 - 0.01 + (y1 - y0 + 0.02) * k as f64 / 5000.0;
+                assert_eq!(p.interval(t), spline::interval(p.y(), t), "t = {t}");
+            }
+            for &t in p.y() {
+                assert_eq!(p.interval(t), spline::interval(p.y(), t), "knot {t}");
+            }
+        }
     }
 
     #[test]
