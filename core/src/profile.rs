@@ -304,15 +304,12 @@ impl<const N: usize> Profile<N> {
         } else {
             f as usize
         };
-        let mut i = (self.index[b] as usize).min(last);
-        // The bucket starts inside interval i; y lies at most a few knots further.
-        for _ in 0..8 {
-            if i >= last || self.y[i + 1] > y {
-                return i;
-            }
-            i += 1;
-        }
-        spline::interval(self.y(), y)
+        let start = (self.index[b] as usize).min(last);
+        // The bucket starts inside interval `start`; y lies at most a few knots further.
+        let stop = (start + 8).min(last);
+        (start..=stop)
+            .find(|&i| i >= last || self.y[i + 1] > y)
+            .unwrap_or_else(|| spline::interval(self.y(), y))
     }
 
     /// Height `z(y)`; `None` outside the profile.
