@@ -80,6 +80,7 @@ const C11_AB: Table = [
     [3.29, 4.01, 5.12],
     [3.40, 4.12, 5.20],
 ];
+#[allow(clippy::approx_constant)] // 3.14 is a table value, not π
 const C22_AB: Table = [
     [2.51, 2.52, 2.53],
     [2.59, 2.63, 2.66],
