@@ -1,1 +1,905 @@
-//! (module under construction)
+//! FASTSIM — Kalker's (1982) fast algorithm of the simplified theory of rolling contact, on a
+//! Hertz ellipse (reference.md §3).
+//!
+//! # Patch frame and signs
+//! `x` rolling (travel) direction, `y` lateral in the contact plane, `z` normal into the wheel
+//! (right-handed: `y = z × x`; for a left wheel on a level rail `+y` points to the left, i.e.
+//! toward the wheel's field side; for a right wheel toward the track centre). The ellipse is
+//! `x²/a² + y²/b² ≤ 1`. Material enters at the leading edge `x = +a h(y)` and leaves at the
+//! trailing edge (the patch moves in `+x`, material flows through it in `−x`).
+//! Creepages: longitudinal `ξ`, lateral `η` (dimensionless), spin `φ` [1/m]. The rigid slip
+//! of a material point at `(x, y)` relative to the rail, per unit rolled distance, is
+//! `w = (ξ − φ y, η + φ x)`. **Forces and the moment are those on the wheel**, CONTACT/Kalker
+//! sign: positive `ξ` gives negative `Fx`, positive `η` negative `Fy`; `Mz = ∫(x τy − y τx) dA`
+//! about the patch centre, about `+z`.
+//!
+//! # Algorithm
+//! Flexibilities (reference.md §3, CONTACT `simpflex`, classic Kalker, *no* CONTACT blending):
+//! `L1 = 8a/(3 C11 G)`, `L2 = 8a/(3 C22 G)`, `L3 = π a √(a/b)/(4 G C23)` with `C_ij` from
+//! [`crate::kalker`]. For every lateral strip (equal widths `Δy = 2b/NY`, centres
+//! `Y_j = −1 + (j+½)·2/NY`) the strip `|x| ≤ a h_j`, `h_j = √(1 − Y_j²)`, is cut into NX
+//! cells of equal length `Δx_j = 2 a h_j / NX` (Kalker's discretisation: every strip has the same
+//! number of cells, so no cell lies outside the ellipse). Marching from the leading edge with
+//! `τ = 0` there:
+//! 1. trial `τ* = τ_prev − r Δs`, `r = (ξ/L1 − φ y/L3, η/L2 + φ x_mid/L3)`, `x_mid` the middle
+//!    of the step `Δs` (exact for the linear `r` in adhesion);
+//! 2. traction bound `g = μ p(x, y)`; if `|τ*| > g`, radial return `τ = g τ*/|τ*|` (slip),
+//!    otherwise `τ = τ*` (adhesion).
+//!
+//! τ is evaluated at cell centres (first step half a cell) and integrated with the midpoint
+//! rule; the discrete pressure field is scaled so that `Σ p ΔA = N` exactly (the scale differs
+//! from the continuous `p0` by ~1e-3 at 50 × 50) — hence `|F| ≤ μN` holds exactly for every
+//! input. (Kalker's own code evaluates τ at the downstream cell ends and refines strips near
+//! the spin pole; that variant is not implemented, see docs/mechanics.md for the comparison.)
+//! The normalised shape of the pressure field is precomputed once per grid
+//! ([`Fastsim::new`]); it is separable: `1 − X² − Y² = h_j² (1 − s_i²)`, `X = h_j s_i`.
+//!
+//! # Traction bound ([`Bound`])
+//! `Elliptic`: the Hertz pressure `p = p0 √(1 − X² − Y²)`; `Parabolic`: Kalker's FASTSIM
+//! pressure `p = (2N/(πab))(1 − X² − Y²)`. The elliptic bound is the default because it is the
+//! one used for wear: the CONTACT user guide (reference.md §3) notes that "the parabolical
+//! traction bound permits 33 % higher tractions and consequent changes in the distribution of
+//! wear or damage indicators … the elliptical traction bound is advised".
+//!
+//! # Slip for wear
+//! As in the KTH method (method.md §1.3) the **elastic part of the slip is neglected**: a
+//! slipping element has slip velocity `v_s = V |w|` (rigid slip at the element centre) and a
+//! material point crossing it slides `s = |w| Δx_j` (per passage); adhesion elements have
+//! `v_s = s = 0`. CONTACT's alternative (`m_solvpt.f90`, `modif_fastsim`) includes the elastic
+//! displacement difference, `S = U − U' + W` with `U = L τ`; not implemented here.
+//!
+//! # Cost
+//! The marching runs strip-interleaved (outer loop over the cell index, inner over strips):
+//! the NY strips are independent recurrences, which keeps the FPU pipelines full. No heap; the
+//! workspace (four `NX × NY` arrays plus `O(NX + NY)` scratch) lives in [`Fastsim`] and is
+//! owned by the caller.
+
+use crate::hertz::Material;
+use crate::kalker::{self, Coefficients, KalkerError};
+use crate::math;
+
+/// Pressure distribution that bounds the tangential traction, `|τ| ≤ μ p`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Bound {
+    /// Hertz (semi-ellipsoidal) pressure — default, advised for wear (module docs).
+    #[default]
+    Elliptic,
+    /// Kalker's parabolic FASTSIM pressure (peak 4/3 of the Hertz `p0`).
+    Parabolic,
+}
+
+/// Input of one tangential contact problem (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FastsimInput {
+    /// Semi-axis in the rolling direction [m].
+    pub a: f64,
+    /// Lateral semi-axis [m].
+    pub b: f64,
+    /// Normal force [N].
+    pub normal_force: f64,
+    /// Longitudinal creepage ξ [-].
+    pub xi: f64,
+    /// Lateral creepage η [-].
+    pub eta: f64,
+    /// Spin creepage φ [1/m].
+    pub phi: f64,
+    /// Coefficient of friction μ [-].
+    pub mu: f64,
+    /// Rolling speed V [m/s] (only scales the slip velocities).
+    pub speed: f64,
+    /// Traction bound.
+    pub bound: Bound,
+}
+
+impl FastsimInput {
+    /// Input on the patch of a Hertz solution (`a`, `b`, `N = 2π a b p0 / 3`), elliptic bound.
+    pub fn from_hertz(
+        patch: &crate::hertz::HertzPatch,
+        xi: f64,
+        eta: f64,
+        phi: f64,
+        mu: f64,
+        speed: f64,
+    ) -> Self {
+        FastsimInput {
+            a: patch.a,
+            b: patch.b,
+            normal_force: patch.normal_force(),
+            xi,
+            eta,
+            phi,
+            mu,
+            speed,
+            bound: Bound::Elliptic,
+        }
+    }
+}
+
+/// Totals of one FASTSIM solution. Forces on the wheel (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FastsimResult {
+    /// Longitudinal force on the wheel [N].
+    pub fx: f64,
+    /// Lateral force on the wheel [N].
+    pub fy: f64,
+    /// Spin moment on the wheel about `+z` through the patch centre [N·m].
+    pub mz: f64,
+    /// Area fraction of slipping elements [-].
+    pub slip_fraction: f64,
+    /// Flexibilities `[L1, L2, L3]` [m/Pa].
+    pub flexibility: [f64; 3],
+    /// Kalker coefficients used.
+    pub coefficients: Coefficients,
+}
+
+impl FastsimResult {
+    const ZERO: FastsimResult = FastsimResult {
+        fx: 0.0,
+        fy: 0.0,
+        mz: 0.0,
+        slip_fraction: 0.0,
+        flexibility: [0.0; 3],
+        coefficients: Coefficients {
+            c11: 0.0,
+            c22: 0.0,
+            c23: 0.0,
+        },
+    };
+}
+
+/// One element of the last solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Element {
+    /// Centre (or node) `x` in the patch frame [m].
+    pub x: f64,
+    /// Strip centre `y` [m].
+    pub y: f64,
+    /// Element length `Δx_j` [m].
+    pub dx: f64,
+    /// Element width `Δy` [m].
+    pub dy: f64,
+    /// Hertz (elliptic) pressure at the element, discrete-scaled as in the solve [Pa].
+    pub pressure: f64,
+    /// Traction on the wheel `(τx, τy)` [Pa].
+    pub traction: [f64; 2],
+    /// `true` if the element slips.
+    pub slip: bool,
+    /// Rigid slip velocity `V |w|` [m/s] (0 in adhesion).
+    pub slip_velocity: f64,
+    /// Sliding distance of a material point crossing the element, `|w| Δx` [m] (0 in adhesion).
+    pub sliding_distance: f64,
+}
+
+/// Invalid FASTSIM input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FastsimError {
+    /// `NX == 0` or `NY == 0`.
+    EmptyGrid,
+    /// An input is NaN or infinite.
+    NonFinite,
+    /// A semi-axis is not positive while `N > 0` (or negative).
+    NonPositiveAxis,
+    /// Negative normal force.
+    NegativeForce,
+    /// Negative friction coefficient.
+    NegativeFriction,
+    /// Negative rolling speed.
+    NegativeSpeed,
+    /// Invalid material constants.
+    InvalidMaterial,
+    /// The Kalker coefficients could not be evaluated.
+    Kalker(KalkerError),
+}
+
+impl core::fmt::Display for FastsimError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            FastsimError::EmptyGrid => f.write_str("FASTSIM: empty grid"),
+            FastsimError::NonFinite => f.write_str("FASTSIM: non-finite input"),
+            FastsimError::NonPositiveAxis => f.write_str("FASTSIM: semi-axis not positive"),
+            FastsimError::NegativeForce => f.write_str("FASTSIM: negative normal force"),
+            FastsimError::NegativeFriction => f.write_str("FASTSIM: negative friction coefficient"),
+            FastsimError::NegativeSpeed => f.write_str("FASTSIM: negative rolling speed"),
+            FastsimError::InvalidMaterial => f.write_str("FASTSIM: invalid material"),
+            FastsimError::Kalker(e) => write!(f, "FASTSIM: {e}"),
+        }
+    }
+}
+
+impl From<KalkerError> for FastsimError {
+    fn from(e: KalkerError) -> Self {
+        FastsimError::Kalker(e)
+    }
+}
+
+/// Flexibilities `[L1, L2, L3]` [m/Pa] and the Kalker coefficients (reference.md §3).
+pub fn flexibilities(
+    a: f64,
+    b: f64,
+    material: &Material,
+) -> Result<([f64; 3], Coefficients), FastsimError> {
+    if !material.is_valid() {
+        return Err(FastsimError::InvalidMaterial);
+    }
+    let c = kalker::coefficients(a, b, material.poisson)?;
+    let g = material.shear_modulus;
+    let l1 = 8.0 * a / (3.0 * c.c11 * g);
+    let l2 = 8.0 * a / (3.0 * c.c22 * g);
+    let l3 = math::PI * a * math::sqrt(a / b) / (4.0 * g * c.c23);
+    Ok(([l1, l2, l3], c))
+}
+
+/// Per-strip constants of the current solve (scratch).
+#[derive(Debug, Clone, Copy, Default)]
+struct Strip {
+    /// Strip centre y [m].
+    y: f64,
+    /// Half length a h_j [m].
+    half: f64,
+    /// Cell length Δx_j [m].
+    dx: f64,
+    /// ξ/L1 − φ y/L3 times Δx_j.
+    rx_dx: f64,
+    /// ξ − φ y (rigid slip, x component).
+    wx: f64,
+    /// μ × (pressure scale) for this strip: bound = gfac · q_i.
+    gfac: f64,
+}
+
+/// FASTSIM grid and workspace: `NX` cells per strip, `NY` strips. See the module docs.
+///
+/// About `4·NX·NY·8` bytes; create once (e.g. in a `static` or a `Box` in std code) and reuse.
+#[derive(Debug, Clone)]
+pub struct Fastsim<const NX: usize, const NY: usize> {
+    /// Normalised strip centres Y_j and h_j = √(1−Y_j²).
+    ys: [f64; NY],
+    hs: [f64; NY],
+    /// Normalised positions s_i of the evaluation points (leading edge first).
+    ss: [f64; NX],
+    /// Midpoints of the steps leading to s_i, and step lengths in cells.
+    smid: [f64; NX],
+    step: [f64; NX],
+    /// √(1 − s_i²) (elliptic) and 1 − s_i² (parabolic).
+    q_ell: [f64; NX],
+    q_par: [f64; NX],
+    /// Discrete integrals Σ_j Σ_i h_j^k q_i (2/NX)(2/NY) of the two normalised fields.
+    int_ell: f64,
+    int_par: f64,
+    strips: [Strip; NY],
+    acc: [[f64; 4]; NY],
+    tx: [[f64; NY]; NX],
+    ty: [[f64; NY]; NX],
+    wabs: [[f64; NY]; NX],
+    slip: [[bool; NY]; NX],
+    // last solution
+    a: f64,
+    b: f64,
+    p_scale: f64,
+    speed: f64,
+    solved: bool,
+}
+
+/// The KTH/Jendel grid, 50 × 50 elements.
+pub type Fastsim50 = Fastsim<50, 50>;
+
+impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
+    /// New grid; precomputes the normalised pressure field. Fails for an empty grid.
+    pub fn new() -> Result<Self, FastsimError> {
+        if NX == 0 || NY == 0 {
+            return Err(FastsimError::EmptyGrid);
+        }
+        let mut f = Fastsim {
+            ys: [0.0; NY],
+            hs: [0.0; NY],
+            ss: [0.0; NX],
+            smid: [0.0; NX],
+            step: [0.0; NX],
+            q_ell: [0.0; NX],
+            q_par: [0.0; NX],
+            int_ell: 0.0,
+            int_par: 0.0,
+            strips: [Strip::default(); NY],
+            acc: [[0.0; 4]; NY],
+            tx: [[0.0; NY]; NX],
+            ty: [[0.0; NY]; NX],
+            wabs: [[0.0; NY]; NX],
+            slip: [[false; NY]; NX],
+            a: 0.0,
+            b: 0.0,
+            p_scale: 0.0,
+            speed: 0.0,
+            solved: false,
+        };
+        let dyn_ = 2.0 / NY as f64;
+        for (j, (y, h)) in f.ys.iter_mut().zip(f.hs.iter_mut()).enumerate() {
+            *y = -1.0 + (j as f64 + 0.5) * dyn_;
+            *h = math::sqrt(1.0 - *y * *y);
+        }
+        let cell = 2.0 / NX as f64;
+        for (i, (((s, sm), st), (qe, qp))) in
+            f.ss.iter_mut()
+                .zip(f.smid.iter_mut())
+                .zip(f.step.iter_mut())
+                .zip(f.q_ell.iter_mut().zip(f.q_par.iter_mut()))
+                .enumerate()
+        {
+            let si = 1.0 - (i as f64 + 0.5) * cell;
+            let stp = if i == 0 { 0.5 } else { 1.0 };
+            *s = si;
+            *st = stp;
+            *sm = si + 0.5 * stp * cell;
+            let u = (1.0 - si * si).max(0.0);
+            *qp = u;
+            *qe = math::sqrt(u);
+        }
+        let sq_e: f64 = f.q_ell.iter().sum::<f64>() * cell;
+        let sq_p: f64 = f.q_par.iter().sum::<f64>() * cell;
+        let mut ie = 0.0;
+        let mut ip = 0.0;
+        for h in f.hs.iter() {
+            ie += h * h * sq_e * dyn_;
+            ip += h * h * h * sq_p * dyn_;
+        }
+        f.int_ell = ie;
+        f.int_par = ip;
+        Ok(f)
+    }
+
+    /// Solve one tangential problem; the element fields are kept for [`Self::element`] and
+    /// the wear module.
+    ///
+    /// `N = 0` (with `a, b ≥ 0`) returns zero forces and an all-zero, non-slipping field.
+    pub fn solve(
+        &mut self,
+        input: &FastsimInput,
+        material: &Material,
+    ) -> Result<FastsimResult, FastsimError> {
+        let FastsimInput {
+            a,
+            b,
+            normal_force: n,
+            xi,
+            eta,
+            phi,
+            mu,
+            speed,
+            bound,
+        } = *input;
+        self.solved = false;
+        let all = [a, b, n, xi, eta, phi, mu, speed];
+        if all.iter().any(|v| !v.is_finite()) {
+            return Err(FastsimError::NonFinite);
+        }
+        if n < 0.0 {
+            return Err(FastsimError::NegativeForce);
+        }
+        if mu < 0.0 {
+            return Err(FastsimError::NegativeFriction);
+        }
+        if speed < 0.0 {
+            return Err(FastsimError::NegativeSpeed);
+        }
+        if a < 0.0 || b < 0.0 || (n > 0.0 && (a == 0.0 || b == 0.0)) {
+            return Err(FastsimError::NonPositiveAxis);
+        }
+        if !material.is_valid() {
+            return Err(FastsimError::InvalidMaterial);
+        }
+        if n == 0.0 {
+            self.clear_field(a, b, speed);
+            return Ok(FastsimResult::ZERO);
+        }
+        let (flex, coef) = flexibilities(a, b, material)?;
+        let [l1, l2, l3] = flex;
+
+        // Pressure scale: p = p_scale · h_j q_i (elliptic) resp. p_scale · h_j² q_i (parabolic).
+        // Discrete-exact scales: Σ p ΔA = N for the bound's pressure shape.
+        let bound_scale = match bound {
+            Bound::Elliptic => n / (a * b * self.int_ell),
+            Bound::Parabolic => n / (a * b * self.int_par),
+        };
+        // Elliptic (Hertz) pressure used for wear / reported per element.
+        self.p_scale = n / (a * b * self.int_ell);
+        self.a = a;
+        self.b = b;
+        self.speed = speed;
+
+        let cell = 2.0 / NX as f64;
+        for ((st, &yn), &h) in self
+            .strips
+            .iter_mut()
+            .zip(self.ys.iter())
+            .zip(self.hs.iter())
+        {
+            let y = b * yn;
+            let dx = a * h * cell;
+            st.y = y;
+            st.half = a * h;
+            st.dx = dx;
+            st.rx_dx = (xi / l1 - phi * y / l3) * dx;
+            st.wx = xi - phi * y;
+            st.gfac = mu
+                * bound_scale
+                * match bound {
+                    Bound::Elliptic => h,
+                    Bound::Parabolic => h * h,
+                };
+        }
+        let q = match bound {
+            Bound::Elliptic => &self.q_ell,
+            Bound::Parabolic => &self.q_par,
+        };
+        for acc in self.acc.iter_mut() {
+            *acc = [0.0; 4];
+        }
+        let eta_l2 = eta / l2;
+        let phi_l3 = phi / l3;
+        for i in 0..NX {
+            let (Some(&si), Some(&smid), Some(&stp), Some(&qi)) =
+                (self.ss.get(i), self.smid.get(i), self.step.get(i), q.get(i))
+            else {
+                break;
+            };
+            let (done_x, cur_x) = self.tx.split_at_mut(i);
+            let (done_y, cur_y) = self.ty.split_at_mut(i);
+            let (Some(row_x), Some(row_y), Some(row_w), Some(row_s)) = (
+                cur_x.first_mut(),
+                cur_y.first_mut(),
+                self.wabs.get_mut(i),
+                self.slip.get_mut(i),
+            ) else {
+                break;
+            };
+            let prev_x = done_x.last();
+            let prev_y = done_y.last();
+            for (j, ((((tx, ty), wa), sl), (st, acc))) in row_x
+                .iter_mut()
+                .zip(row_y.iter_mut())
+                .zip(row_w.iter_mut())
+                .zip(row_s.iter_mut())
+                .zip(self.strips.iter().zip(self.acc.iter_mut()))
+                .enumerate()
+            {
+                let px = prev_x.and_then(|r| r.get(j)).copied().unwrap_or(0.0);
+                let py = prev_y.and_then(|r| r.get(j)).copied().unwrap_or(0.0);
+                let ds = stp * st.dx;
+                let xm = st.half * smid;
+                let mut txn = px - st.rx_dx * stp;
+                let mut tyn = py - (eta_l2 + phi_l3 * xm) * ds;
+                let g = st.gfac * qi;
+                let r2 = txn * txn + tyn * tyn;
+                let slipping = r2 > g * g;
+                if slipping {
+                    let sc = g / math::sqrt(r2);
+                    txn *= sc;
+                    tyn *= sc;
+                    let wy = eta + phi * st.half * si;
+                    *wa = math::sqrt(st.wx * st.wx + wy * wy);
+                    acc[3] += 1.0;
+                } else {
+                    *wa = 0.0;
+                }
+                *sl = slipping;
+                *tx = txn;
+                *ty = tyn;
+                acc[0] += txn;
+                acc[1] += tyn;
+                acc[2] += si * tyn;
+            }
+        }
+        // Totals: element area Δx_j Δy.
+        let dy = 2.0 * b / NY as f64;
+        let (mut fx, mut fy, mut mz, mut slip_area, mut area) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (st, acc) in self.strips.iter().zip(self.acc.iter()) {
+            let da = st.dx * dy;
+            fx += acc[0] * da;
+            fy += acc[1] * da;
+            mz += (st.half * acc[2] - st.y * acc[0]) * da;
+            slip_area += acc[3] * da;
+            area += NX as f64 * da;
+        }
+        self.solved = true;
+        Ok(FastsimResult {
+            fx,
+            fy,
+            mz,
+            slip_fraction: if area > 0.0 { slip_area / area } else { 0.0 },
+            flexibility: flex,
+            coefficients: coef,
+        })
+    }
+
+    fn clear_field(&mut self, a: f64, b: f64, speed: f64) {
+        for row in self
+            .tx
+            .iter_mut()
+            .chain(self.ty.iter_mut())
+            .chain(self.wabs.iter_mut())
+        {
+            *row = [0.0; NY];
+        }
+        for row in self.slip.iter_mut() {
+            *row = [false; NY];
+        }
+        let cell = 2.0 / NX as f64;
+        for (st, (&yn, &h)) in self
+            .strips
+            .iter_mut()
+            .zip(self.ys.iter().zip(self.hs.iter()))
+        {
+            *st = Strip {
+                y: b * yn,
+                half: a * h,
+                dx: a * h * cell,
+                ..Strip::default()
+            };
+        }
+        self.a = a;
+        self.b = b;
+        self.p_scale = 0.0;
+        self.speed = speed;
+        self.solved = true;
+    }
+
+    /// `true` after a successful [`Self::solve`].
+    pub fn is_solved(&self) -> bool {
+        self.solved
+    }
+
+    /// Element `i` (0 = leading edge … NX−1 = trailing edge) of strip `j` (0 = most negative
+    /// `y`) of the last solution; `None` if out of range or nothing solved yet.
+    pub fn element(&self, i: usize, j: usize) -> Option<Element> {
+        if !self.solved {
+            return None;
+        }
+        let st = self.strips.get(j)?;
+        let h = *self.hs.get(j)?;
+        let s = *self.ss.get(i)?;
+        let q = *self.q_ell.get(i)?;
+        let w = *self.wabs.get(i)?.get(j)?;
+        Some(Element {
+            x: st.half * s,
+            y: st.y,
+            dx: st.dx,
+            dy: 2.0 * self.b / NY as f64,
+            pressure: self.p_scale * h * q,
+            traction: [*self.tx.get(i)?.get(j)?, *self.ty.get(i)?.get(j)?],
+            slip: *self.slip.get(i)?.get(j)?,
+            slip_velocity: self.speed * w,
+            sliding_distance: w * st.dx,
+        })
+    }
+
+    /// Strip `j` of the last solution as `(y [m], Δx_j [m], Δy [m], p_j(i) = h_j·(elliptic pressure
+    /// scale)`: the wear module's fast path. `None` if out of range or not solved.
+    pub(crate) fn strip_view(&self, j: usize) -> Option<StripView<'_, NX>> {
+        if !self.solved {
+            return None;
+        }
+        let st = self.strips.get(j)?;
+        let h = *self.hs.get(j)?;
+        Some(StripView {
+            y: st.y,
+            dx: st.dx,
+            p_strip: self.p_scale * h,
+            q: &self.q_ell,
+            speed: self.speed,
+            j,
+        })
+    }
+
+    /// Slip ratio `|w|` of element (i, j) (0 in adhesion).
+    #[inline]
+    pub(crate) fn wabs_at(&self, i: usize, j: usize) -> f64 {
+        self.wabs
+            .get(i)
+            .and_then(|r| r.get(j))
+            .copied()
+            .unwrap_or(0.0)
+    }
+
+    /// Lateral element width `2b/NY` of the last solution [m].
+    pub fn strip_width(&self) -> f64 {
+        2.0 * self.b / NY as f64
+    }
+}
+
+/// Read-only view of one strip (used by `wear`).
+pub(crate) struct StripView<'a, const NX: usize> {
+    pub(crate) y: f64,
+    pub(crate) dx: f64,
+    pub(crate) p_strip: f64,
+    pub(crate) q: &'a [f64; NX],
+    pub(crate) speed: f64,
+    pub(crate) j: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::boxed::Box;
+
+    fn mat() -> Material {
+        Material::default()
+    }
+
+    /// tractcurv data (reference.md §3), SI.
+    fn tractcurv(xi: f64, bound: Bound) -> FastsimInput {
+        FastsimInput {
+            a: 6.304e-3,
+            b: 12.61e-3,
+            normal_force: 106_700.0,
+            xi,
+            eta: 0.0,
+            phi: 0.0,
+            mu: 0.33,
+            speed: 10.0,
+            bound,
+        }
+    }
+
+    #[test]
+    fn flexibilities_match_contact() {
+        // CONTACT tractcurv prints FLX = 0.5491e-4, 0.6773e-4, 0.4526e-4 mm³/N for a = 6.304,
+        // a/b = 0.5; 1 mm³/N = 1e-9 m/Pa.
+        let (l, _) = flexibilities(6.304e-3, 2.0 * 6.304e-3, &mat()).unwrap();
+        let want = [5.491e-5, 6.773e-5, 4.526e-5];
+        for (g, w) in l.iter().zip(want) {
+            let w_si = w * 1e-9;
+            assert!((g / w_si - 1.0).abs() < 5e-4, "{g} vs {w_si}");
+        }
+    }
+
+    fn analytic_fx(kappa: f64) -> f64 {
+        // Fx/(μN) = (2/π) ∫ f(κ, h(v)) dv, Gauss–Legendre on v = sin t for smoothness.
+        let n = 4000;
+        let mut s = 0.0;
+        for k in 0..n {
+            let t =
+                -core::f64::consts::FRAC_PI_2 + (k as f64 + 0.5) * core::f64::consts::PI / n as f64;
+            let h = t.cos();
+            let f = if kappa <= 2.0 * h {
+                2.0 * kappa * h * h - kappa * kappa * h + kappa.powi(3) / 6.0
+            } else {
+                4.0 * h.powi(3) / 3.0
+            };
+            s += f * h * core::f64::consts::PI / n as f64;
+        }
+        2.0 / core::f64::consts::PI * s
+    }
+
+    #[test]
+    fn analytic_longitudinal_curve_parabolic() {
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        let table = [
+            (1e-5, 0.0069),
+            (4e-4, 0.2509),
+            (8e-4, 0.4542),
+            (1.2e-3, 0.6154),
+            (1.6e-3, 0.7399),
+            (2.0e-3, 0.8329),
+            (2.4e-3, 0.8996),
+            (2.8e-3, 0.9449),
+            (3.2e-3, 0.9734),
+            (3.6e-3, 0.9894),
+            (4.0e-3, 0.9970),
+            (4.4e-3, 0.9996),
+        ];
+        let mut worst: f64 = 0.0;
+        for (xi, want) in table {
+            let inp = tractcurv(xi, Bound::Parabolic);
+            let r = fs.solve(&inp, &mat()).unwrap();
+            let got = -r.fx / (inp.mu * inp.normal_force);
+            // own analytic integral (independent oracle of the table)
+            let pz = 2.0 * inp.normal_force / (core::f64::consts::PI * inp.a * inp.b);
+            let kappa = inp.a * xi / (r.flexibility[0] * inp.mu * pz);
+            let an = analytic_fx(kappa);
+            assert!((an - want).abs() < 6e-4, "analytic {an} vs table {want}");
+            let d = got - an;
+            worst = worst.max(d.abs());
+            assert!(d.abs() < 4e-3, "ξ={xi}: 50×50 {got} vs analytic {an}");
+            std::println!("xi {xi:e}: fastsim {got:.5} analytic {an:.5} diff {d:+.2e}");
+        }
+        std::println!("worst |diff| {worst:e}");
+    }
+
+    #[test]
+    fn small_creepage_limit() {
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        for bound in [Bound::Elliptic, Bound::Parabolic] {
+            let inp = tractcurv(1e-6, bound);
+            let r = fs.solve(&inp, &mat()).unwrap();
+            let lin = -82e9 * inp.a * inp.b * r.coefficients.c11 * 1e-6;
+            assert!((r.fx / lin - 1.0).abs() < 0.01, "{} vs {}", r.fx, lin);
+            assert!(r.fy.abs() < 1e-9 * lin.abs());
+            // lateral: Fy = −G c² C22 η
+            let mut inp2 = inp;
+            inp2.xi = 0.0;
+            inp2.eta = 1e-6;
+            let r = fs.solve(&inp2, &mat()).unwrap();
+            let lin = -82e9 * inp.a * inp.b * r.coefficients.c22 * 1e-6;
+            assert!((r.fy / lin - 1.0).abs() < 0.01, "{} vs {}", r.fy, lin);
+        }
+    }
+
+    /// Kalker 1982 normalised cases (reference.md §3) mapped with the normalisation given
+    /// there. They are NOT reproduced (see docs/mechanics.md): the continuous problem
+    /// converges elsewhere. This test pins the 50 × 50 result against an independent
+    /// (Python, 300 × 300 cell-centre) implementation of the same continuous problem.
+    #[test]
+    fn kalker_normalised_cases_vs_independent_port() {
+        let cases = [
+            (0.0, -2.0, 2.0, 4.0, 0.0, 0.20449),
+            (1.0, -2.0, 2.0, 4.0, -0.52297, 0.22815),
+            (1.0, -2.0, 2.0, 1.0, -0.43115, 0.82062),
+        ];
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        for (ux, uy, fxn, fyn, tx, ty) in cases {
+            let (gx, gy) = run_normalised(&mut *fs, ux, uy, fxn, fyn);
+            assert!(
+                (gx - tx).abs() < 5e-3 && (gy - ty).abs() < 5e-3,
+                "{gx} {gy} vs {tx} {ty}"
+            );
+        }
+    }
+
+    /// Map Kalker's normalised inputs onto a physical problem; returns F/(μN).
+    pub(super) fn run_normalised<const NX: usize, const NY: usize>(
+        fs: &mut Fastsim<NX, NY>,
+        ux: f64,
+        uy: f64,
+        fxn: f64,
+        fyn: f64,
+    ) -> (f64, f64) {
+        // FX/FY = b/a; choose a = 1 cm.
+        let a = 0.01;
+        let b = if fyn != 0.0 { a * fxn / fyn } else { a };
+        let n = 1e4;
+        let mu = 0.3;
+        let m = mat();
+        let (l, _) = flexibilities(a, b, &m).unwrap();
+        let z = 2.0 * n / (core::f64::consts::PI * a * b);
+        let inp = FastsimInput {
+            a,
+            b,
+            normal_force: n,
+            xi: ux * mu * z * l[0] / a,
+            eta: uy * mu * z * l[1] / a,
+            phi: fyn * mu * z * l[2] / (a * a),
+            mu,
+            speed: 1.0,
+            bound: Bound::Parabolic,
+        };
+        let r = fs.solve(&inp, &m).unwrap();
+        (r.fx / (mu * n), r.fy / (mu * n))
+    }
+
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*state >> 11) as f64) / ((1u64 << 53) as f64)
+    }
+
+    #[test]
+    fn force_bounded_and_symmetric() {
+        let mut fs = Box::new(Fastsim::<24, 20>::new().unwrap());
+        let mut seed = 12345u64;
+        for k in 0..300 {
+            let a = 2e-3 + 10e-3 * lcg(&mut seed);
+            let b = 2e-3 + 10e-3 * lcg(&mut seed);
+            let n = 1e3 + 1e5 * lcg(&mut seed);
+            let sc = [1e-5, 1e-3, 1e-2, 1.0][k % 4];
+            let xi = sc * (2.0 * lcg(&mut seed) - 1.0);
+            let eta = sc * (2.0 * lcg(&mut seed) - 1.0);
+            let phi = sc * 100.0 * (2.0 * lcg(&mut seed) - 1.0);
+            let mu = 0.5 * lcg(&mut seed);
+            let bound = if k % 2 == 0 {
+                Bound::Elliptic
+            } else {
+                Bound::Parabolic
+            };
+            let inp = FastsimInput {
+                a,
+                b,
+                normal_force: n,
+                xi,
+                eta,
+                phi,
+                mu,
+                speed: 5.0,
+                bound,
+            };
+            let r = fs.solve(&inp, &mat()).unwrap();
+            let f = (r.fx * r.fx + r.fy * r.fy).sqrt();
+            assert!(
+                f <= mu * n * (1.0 + 1e-12),
+                "case {k}: |F| = {f} > μN = {}",
+                mu * n
+            );
+            let neg = FastsimInput {
+                xi: -xi,
+                eta: -eta,
+                phi: -phi,
+                ..inp
+            };
+            let q = fs.solve(&neg, &mat()).unwrap();
+            let tol = 1e-12 * mu * n;
+            assert!((q.fx + r.fx).abs() <= tol && (q.fy + r.fy).abs() <= tol);
+            assert!((q.mz + r.mz).abs() <= tol * a.max(b));
+            let mir = FastsimInput {
+                eta: -eta,
+                phi: -phi,
+                ..inp
+            };
+            let q = fs.solve(&mir, &mat()).unwrap();
+            assert!(
+                (q.fx - r.fx).abs() <= 1e-9 * mu * n,
+                "mirror fx {} {}",
+                q.fx,
+                r.fx
+            );
+            assert!((q.fy + r.fy).abs() <= 1e-9 * mu * n);
+            assert!((q.mz + r.mz).abs() <= 1e-9 * mu * n * a.max(b));
+        }
+    }
+
+    #[test]
+    fn zero_creepage_and_zero_load() {
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        let inp = tractcurv(0.0, Bound::Elliptic);
+        let r = fs.solve(&inp, &mat()).unwrap();
+        assert_eq!((r.fx, r.fy, r.mz, r.slip_fraction), (0.0, 0.0, 0.0, 0.0));
+        let e = fs.element(49, 25).unwrap();
+        assert!(!e.slip && e.sliding_distance == 0.0 && e.pressure > 0.0);
+        let z = FastsimInput {
+            a: 0.0,
+            b: 0.0,
+            normal_force: 0.0,
+            ..inp
+        };
+        let r = fs.solve(&z, &mat()).unwrap();
+        assert_eq!((r.fx, r.fy), (0.0, 0.0));
+        let bad = FastsimInput {
+            normal_force: -1.0,
+            ..inp
+        };
+        assert_eq!(fs.solve(&bad, &mat()), Err(FastsimError::NegativeForce));
+        let bad = FastsimInput {
+            xi: f64::NAN,
+            ..inp
+        };
+        assert_eq!(fs.solve(&bad, &mat()), Err(FastsimError::NonFinite));
+        assert!(fs.element(0, 0).is_none());
+        assert_eq!(Fastsim::<0, 3>::new().err(), Some(FastsimError::EmptyGrid));
+    }
+
+    #[test]
+    fn sign_convention_and_full_slip() {
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        let r = fs.solve(&tractcurv(1e-3, Bound::Elliptic), &mat()).unwrap();
+        assert!(r.fx < 0.0 && r.slip_fraction > 0.0 && r.slip_fraction < 1.0);
+        let inp = FastsimInput {
+            eta: 1e-3,
+            xi: 0.0,
+            ..tractcurv(0.0, Bound::Elliptic)
+        };
+        let r = fs.solve(&inp, &mat()).unwrap();
+        assert!(r.fy < 0.0);
+        // positive spin alone ⇒ negative Fy (as CONTACT fastsim.inp)
+        let inp = FastsimInput {
+            phi: 0.1,
+            xi: 0.0,
+            ..tractcurv(0.0, Bound::Elliptic)
+        };
+        let r = fs.solve(&inp, &mat()).unwrap();
+        assert!(r.fy < 0.0);
+        // full slip: |F| → μN (elements exactly at the bound)
+        let r = fs.solve(&tractcurv(0.5, Bound::Elliptic), &mat()).unwrap();
+        assert!((-r.fx / (0.33 * 106_700.0) - 1.0).abs() < 1e-3, "{}", r.fx);
+        let e = fs.element(10, 10).unwrap();
+        assert!(e.slip && (e.slip_velocity - 10.0 * 0.5).abs() < 1e-12);
+        assert!((e.sliding_distance - 0.5 * e.dx).abs() < 1e-15);
+    }
+}
