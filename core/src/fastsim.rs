@@ -231,13 +231,13 @@ pub fn flexibilities(
 
 /// Per-strip constants of the current solve (scratch).
 #[derive(Debug, Clone, Copy, Default)]
-struct Strip {
+pub(crate) struct Strip {
     /// Strip centre y [m].
-    y: f64,
+    pub(crate) y: f64,
     /// Half length a h_j [m].
     half: f64,
     /// Cell length Δx_j [m].
-    dx: f64,
+    pub(crate) dx: f64,
     /// ξ/L1 − φ y/L3 times Δx_j.
     rx_dx: f64,
     /// ξ − φ y (rigid slip, x component).
@@ -570,32 +570,20 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
         })
     }
 
-    /// Strip `j` of the last solution as `(y [m], Δx_j [m], Δy [m], p_j(i) = h_j·(elliptic pressure
-    /// scale)`: the wear module's fast path. `None` if out of range or not solved.
-    pub(crate) fn strip_view(&self, j: usize) -> Option<StripView<'_, NX>> {
+    /// Borrowed view of the last solution for the wear kernel; `None` if not solved.
+    pub(crate) fn wear_view(&self) -> Option<WearView<'_, NX, NY>> {
         if !self.solved {
             return None;
         }
-        let st = self.strips.get(j)?;
-        let h = *self.hs.get(j)?;
-        Some(StripView {
-            y: st.y,
-            dx: st.dx,
-            p_strip: self.p_scale * h,
-            q: &self.q_ell,
+        Some(WearView {
+            strips: &self.strips,
+            hs: &self.hs,
+            q_ell: &self.q_ell,
+            wabs: &self.wabs,
+            p_scale: self.p_scale,
             speed: self.speed,
-            j,
+            dy: 2.0 * self.b / NY as f64,
         })
-    }
-
-    /// Slip ratio `|w|` of element (i, j) (0 in adhesion).
-    #[inline]
-    pub(crate) fn wabs_at(&self, i: usize, j: usize) -> f64 {
-        self.wabs
-            .get(i)
-            .and_then(|r| r.get(j))
-            .copied()
-            .unwrap_or(0.0)
     }
 
     /// Lateral element width `2b/NY` of the last solution [m].
@@ -604,14 +592,15 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
     }
 }
 
-/// Read-only view of one strip (used by `wear`).
-pub(crate) struct StripView<'a, const NX: usize> {
-    pub(crate) y: f64,
-    pub(crate) dx: f64,
-    pub(crate) p_strip: f64,
-    pub(crate) q: &'a [f64; NX],
+/// Read-only view of a solved field (used by `wear`).
+pub(crate) struct WearView<'a, const NX: usize, const NY: usize> {
+    pub(crate) strips: &'a [Strip; NY],
+    pub(crate) hs: &'a [f64; NY],
+    pub(crate) q_ell: &'a [f64; NX],
+    pub(crate) wabs: &'a [[f64; NY]; NX],
+    pub(crate) p_scale: f64,
     pub(crate) speed: f64,
-    pub(crate) j: usize,
+    pub(crate) dy: f64,
 }
 
 #[cfg(test)]

@@ -1,1 +1,596 @@
-//! (module under construction)
+//! Archard wear with Jendel's wear map, and its distribution on the wheel profile
+//! (method.md §1.3, reference.md §4).
+//!
+//! # Wear map ([`WearMap`])
+//! Dimensionless Archard coefficient `k` by contact pressure `p` and sliding velocity `v_s`
+//! (Jendel 2002 after Olofsson/Telliskivi and Lewis/Olofsson; method.md §1.3):
+//! - `p > 0.8 H`: `k1` (seizure), any `v_s`;
+//! - `p ≤ 0.8 H` and `v_s < 0.2 m/s`: `k2` (mild);
+//! - `p ≤ 0.8 H` and `0.2 ≤ v_s ≤ 0.7 m/s`: `k3` (severe);
+//! - `p ≤ 0.8 H` and `v_s > 0.7 m/s`: `k4` (mild, oxidative).
+//!
+//! Dry `k = (350, 4, 35, 5)·10⁻⁴`; man-made lubrication = dry/11, natural lubrication =
+//! dry/5.5 (computed exactly by division; the thesis' table shows the rounded quotients).
+//! Borders, factors and `k` are **[UNVERIFIED]** against Jendel's paper (reference.md §4) and
+//! are therefore an ordinary, user-replaceable value.
+//!
+//! # Hardness
+//! The source gives no value. Default [`DEFAULT_HARDNESS`] = 2.5 GPa **[UNVERIFIED]**:
+//! ER7/R7 wheel rims (EN 13262) are specified at roughly 235–255 HB; 255 HB = 255 kgf/mm² ≈
+//! 2.50 GPa (the Brinell number times g = 9.807 N/kgf), i.e. HV ≈ 265. The same `H` enters both the
+//! region border `0.8 H` and Archard's `p/H`. Override it per material.
+//!
+//! # Archard per element
+//! Depth of a material point crossing element `e` once (normal to the surface):
+//! `Δz_e = k p_e s_e / H`, `p_e` the **Hertz (elliptic) pressure** of the element (used for wear
+//! whatever the FASTSIM traction bound), `s_e = |w_e| Δx_e` its sliding distance per passage
+//! (rigid slip, fastsim.rs). Adhesion elements (`s = 0`) do not wear.
+//!
+//! # Distribution on the wheel (derivation)
+//! A wheel point at patch-lateral position `y` crosses the strip at `y` once per revolution and
+//! loses `d(y) = Σ_i k p_i s_i / H` per passage ([`StripWear::depth_per_passage`]). All points
+//! of that circumference pass, so after a running distance `D` (`D/(2πr)` revolutions) the
+//! circumferential mean depth is `D · d(y) / (2π r)` — equivalently, from the time view,
+//! `(1/(2πr)) Σ_i k p v_s Δt Δx / H` with `V Δt = D` (reference.md §4). The removed volume is
+//! `D · Σ_e k p_e |w_e| ΔA_e / H` = `Σ_e k p_e s_e(D) ΔA_e / H`, the Archard volume with
+//! `s_e(D) = |w_e| D` the sliding distance of element `e` over the running distance.
+//!
+//! # Mapping onto the profile
+//! The patch lies in the tangent plane at the contact point, inclined at the contact angle `γ`
+//! (docs/conventions.md). Patch strip `y_patch` is mapped onto the wheel-profile lateral
+//! coordinate by `y_profile = y_c + σ · y_patch · cos γ`, with `y_c` the contact point on the
+//! wheel profile and `σ = +1` if the patch `+y` points toward the profile's field side (left
+//! wheel in the patch frame of fastsim.rs), `σ = −1` otherwise (right wheel) —
+//! [`PatchLateral`]. Each strip's volume is spread uniformly over its projected interval and
+//! split between the bins of [`WearDistribution`] by overlap length (conservative binning:
+//! the bin volumes plus the volume that fell outside the grid equal the strip volumes to
+//! rounding). The depth of a bin is its volume over the ring area `2π r · dy / cos γ` (the
+//! surface width of a bin of projected width `dy` at slope `γ`), with the contact's `r` and `γ`.
+
+use crate::fastsim::Fastsim;
+use crate::math;
+
+/// Default wheel-steel hardness [Pa] (≈ 255 HB, ER7 rim) — [UNVERIFIED], see module docs.
+pub const DEFAULT_HARDNESS: f64 = 2.5e9;
+
+/// Lubrication condition selecting a Jendel `k` set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lubrication {
+    /// Dry contact.
+    Dry,
+    /// Man-made (flange) lubrication: dry / 11.
+    ManMade,
+    /// Natural lubrication (moisture, contamination): dry / 5.5.
+    Natural,
+}
+
+/// A wear map: region borders and the four Archard coefficients (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WearMap {
+    /// Pressure border as a fraction of the hardness (Jendel: 0.8).
+    pub pressure_ratio: f64,
+    /// Lower sliding-velocity border [m/s] (0.2).
+    pub v_low: f64,
+    /// Upper sliding-velocity border [m/s] (0.7).
+    pub v_high: f64,
+    /// `[k1, k2, k3, k4]`: seizure (`p > ratio·H`), mild (`v < v_low`),
+    /// severe (`v_low ≤ v ≤ v_high`), mild (`v > v_high`).
+    pub k: [f64; 4],
+}
+
+impl WearMap {
+    /// Jendel's dry map.
+    pub const DRY: WearMap = WearMap {
+        pressure_ratio: 0.8,
+        v_low: 0.2,
+        v_high: 0.7,
+        k: [350e-4, 4e-4, 35e-4, 5e-4],
+    };
+
+    /// Jendel's map for a lubrication condition (dry, dry/11, dry/5.5).
+    pub fn jendel(lubrication: Lubrication) -> WearMap {
+        let div = match lubrication {
+            Lubrication::Dry => 1.0,
+            Lubrication::ManMade => 11.0,
+            Lubrication::Natural => 5.5,
+        };
+        let d = Self::DRY;
+        WearMap {
+            k: [d.k[0] / div, d.k[1] / div, d.k[2] / div, d.k[3] / div],
+            ..d
+        }
+    }
+
+    /// `k` for pressure `p` [Pa] and sliding velocity `v` [m/s] at hardness `H` [Pa].
+    #[inline]
+    pub fn coefficient(&self, pressure: f64, slip_velocity: f64, hardness: f64) -> f64 {
+        let [k1, k2, k3, k4] = self.k;
+        if pressure > self.pressure_ratio * hardness {
+            k1
+        } else if slip_velocity < self.v_low {
+            k2
+        } else if slip_velocity <= self.v_high {
+            k3
+        } else {
+            k4
+        }
+    }
+
+    /// Check finiteness, `k ≥ 0`, `ratio > 0`, `0 ≤ v_low ≤ v_high`.
+    pub fn validate(&self) -> Result<(), WearError> {
+        let ok = self.pressure_ratio.is_finite()
+            && self.pressure_ratio > 0.0
+            && self.v_low.is_finite()
+            && self.v_high.is_finite()
+            && self.v_low >= 0.0
+            && self.v_low <= self.v_high
+            && self.k.iter().all(|k| k.is_finite() && *k >= 0.0);
+        if ok {
+            Ok(())
+        } else {
+            Err(WearError::InvalidMap)
+        }
+    }
+}
+
+impl Default for WearMap {
+    fn default() -> Self {
+        Self::DRY
+    }
+}
+
+/// Wear map plus hardness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WearModel {
+    /// The wear map.
+    pub map: WearMap,
+    /// Hardness H [Pa].
+    pub hardness: f64,
+}
+
+impl Default for WearModel {
+    /// Dry Jendel map, [`DEFAULT_HARDNESS`].
+    fn default() -> Self {
+        WearModel {
+            map: WearMap::DRY,
+            hardness: DEFAULT_HARDNESS,
+        }
+    }
+}
+
+/// Invalid wear input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WearError {
+    /// The FASTSIM workspace holds no solution.
+    NotSolved,
+    /// Wear map invalid (see [`WearMap::validate`]).
+    InvalidMap,
+    /// Hardness not positive and finite.
+    InvalidHardness,
+    /// Grid spacing not positive, or origin not finite.
+    InvalidGrid,
+    /// Contact position, radius, angle or distance invalid (`r > 0`, `|γ| < π/2`, `D ≥ 0`).
+    InvalidContact,
+}
+
+impl core::fmt::Display for WearError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            WearError::NotSolved => "wear: FASTSIM workspace not solved",
+            WearError::InvalidMap => "wear: invalid wear map",
+            WearError::InvalidHardness => "wear: hardness must be positive and finite",
+            WearError::InvalidGrid => "wear: invalid distribution grid",
+            WearError::InvalidContact => "wear: invalid contact position/angle/radius/distance",
+        })
+    }
+}
+
+/// Archard depth `k p s / H` [m] of one element passage.
+#[inline]
+pub fn element_depth(k: f64, pressure: f64, sliding_distance: f64, hardness: f64) -> f64 {
+    k * pressure * sliding_distance / hardness
+}
+
+/// Wear of one patch per lateral strip (patch frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StripWear<const NY: usize> {
+    /// Strip centres `y` in the patch frame [m].
+    pub y: [f64; NY],
+    /// Strip width Δy [m].
+    pub width: f64,
+    /// Depth lost per passage, `Σ_i k p_i s_i / H` [m].
+    pub depth_per_passage: [f64; NY],
+    /// Worn volume per metre of running distance, `Σ_e k p |w| ΔA / H` [m³/m].
+    pub volume_per_distance: f64,
+}
+
+impl<const NY: usize> StripWear<NY> {
+    /// All zero.
+    pub const fn new() -> Self {
+        StripWear {
+            y: [0.0; NY],
+            width: 0.0,
+            depth_per_passage: [0.0; NY],
+            volume_per_distance: 0.0,
+        }
+    }
+}
+
+impl<const NY: usize> Default for StripWear<NY> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Evaluate Archard/Jendel wear on the last FASTSIM solution into `out`; returns the worn
+/// volume per metre of running distance [m³/m].
+pub fn patch_wear<const NX: usize, const NY: usize>(
+    fastsim: &Fastsim<NX, NY>,
+    model: &WearModel,
+    out: &mut StripWear<NY>,
+) -> Result<f64, WearError> {
+    model.map.validate()?;
+    let h = model.hardness;
+    if !(h.is_finite() && h > 0.0) {
+        return Err(WearError::InvalidHardness);
+    }
+    let view = fastsim.wear_view().ok_or(WearError::NotSolved)?;
+    // acc_j = Σ_i k p_i |w_i| (pressure without the strip factor: p_i = p_strip_j q_i).
+    let mut acc = [0.0f64; NY];
+    let map = &model.map;
+    for (row, &q) in view.wabs.iter().zip(view.q_ell.iter()) {
+        for ((a, &w), &hj) in acc.iter_mut().zip(row.iter()).zip(view.hs.iter()) {
+            if w > 0.0 {
+                let p = view.p_scale * hj * q;
+                let k = map.coefficient(p, view.speed * w, h);
+                *a += k * p * w;
+            }
+        }
+    }
+    let mut vol = 0.0;
+    for (((d, y), a), st) in out
+        .depth_per_passage
+        .iter_mut()
+        .zip(out.y.iter_mut())
+        .zip(acc.iter())
+        .zip(view.strips.iter())
+    {
+        *d = a * st.dx / h;
+        *y = st.y;
+        vol += *d * view.dy;
+    }
+    out.width = view.dy;
+    out.volume_per_distance = vol;
+    Ok(vol)
+}
+
+/// Orientation of the patch `y` axis relative to the profile's lateral axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PatchLateral {
+    /// Patch `+y` points toward the profile's field side (`σ = +1`; left wheel).
+    TowardField,
+    /// Patch `+y` points toward the flange / track centre (`σ = −1`; right wheel).
+    TowardFlange,
+}
+
+/// Where a patch sits on the wheel profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactOnProfile {
+    /// Lateral wheel-profile coordinate of the contact point `y_c` [m].
+    pub y_contact: f64,
+    /// Contact angle γ [rad], `|γ| < π/2`.
+    pub contact_angle: f64,
+    /// Rolling radius `r` at the contact [m].
+    pub rolling_radius: f64,
+    /// Orientation of the patch lateral axis.
+    pub lateral: PatchLateral,
+}
+
+/// Circumferentially averaged wear depth on a uniform lateral grid of the wheel profile.
+///
+/// Bin `k` covers `[y0 + k·dy, y0 + (k+1)·dy)` of the profile's lateral coordinate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WearDistribution<const M: usize> {
+    y0: f64,
+    dy: f64,
+    depth: [f64; M],
+    volume: [f64; M],
+    volume_outside: f64,
+    distance: f64,
+}
+
+impl<const M: usize> WearDistribution<M> {
+    /// Empty distribution on the grid `y0 + k·dy`, `k = 0..M`.
+    pub fn new(y0: f64, dy: f64) -> Result<Self, WearError> {
+        if M == 0 || !(y0.is_finite() && dy.is_finite() && dy > 0.0) {
+            return Err(WearError::InvalidGrid);
+        }
+        Ok(WearDistribution {
+            y0,
+            dy,
+            depth: [0.0; M],
+            volume: [0.0; M],
+            volume_outside: 0.0,
+            distance: 0.0,
+        })
+    }
+
+    /// Reset to zero wear (grid kept).
+    pub fn clear(&mut self) {
+        self.depth = [0.0; M];
+        self.volume = [0.0; M];
+        self.volume_outside = 0.0;
+        self.distance = 0.0;
+    }
+
+    /// Add the wear of one patch over a running distance `distance` [m].
+    pub fn accumulate<const NY: usize>(
+        &mut self,
+        strips: &StripWear<NY>,
+        contact: &ContactOnProfile,
+        distance: f64,
+    ) -> Result<(), WearError> {
+        let ContactOnProfile {
+            y_contact,
+            contact_angle,
+            rolling_radius,
+            lateral,
+        } = *contact;
+        let half_pi = 0.5 * math::PI;
+        if !(y_contact.is_finite()
+            && contact_angle.is_finite()
+            && contact_angle.abs() < half_pi
+            && rolling_radius.is_finite()
+            && rolling_radius > 0.0
+            && distance.is_finite()
+            && distance >= 0.0)
+        {
+            return Err(WearError::InvalidContact);
+        }
+        let cg = math::cos(contact_angle);
+        let sigma = match lateral {
+            PatchLateral::TowardField => 1.0,
+            PatchLateral::TowardFlange => -1.0,
+        };
+        let depth_factor = cg / (2.0 * math::PI * rolling_radius * self.dy);
+        let half = 0.5 * strips.width * cg;
+        let len = 2.0 * half;
+        for (&yp, &d) in strips.y.iter().zip(strips.depth_per_passage.iter()) {
+            let v = distance * d * strips.width;
+            if v == 0.0 {
+                continue;
+            }
+            let yc = y_contact + sigma * yp * cg;
+            let (lo, hi) = (yc - half, yc + half);
+            if len <= 0.0 || len.is_nan() {
+                // degenerate strip width: everything into the bin containing yc
+                self.deposit_point(yc, v, depth_factor);
+                continue;
+            }
+            let mut placed = 0.0;
+            let u_lo = (lo - self.y0) / self.dy;
+            let u_hi = (hi - self.y0) / self.dy;
+            let k_lo = math::floor(u_lo).max(0.0);
+            let k_hi = math::floor(u_hi).min(M as f64 - 1.0);
+            if k_lo <= k_hi {
+                let (k0, k1) = (k_lo as usize, k_hi as usize);
+                for k in k0..=k1 {
+                    let b_lo = self.y0 + k as f64 * self.dy;
+                    let b_hi = b_lo + self.dy;
+                    let ov = hi.min(b_hi) - lo.max(b_lo);
+                    if ov > 0.0 {
+                        let dv = v * (ov / len);
+                        if let (Some(vb), Some(db)) =
+                            (self.volume.get_mut(k), self.depth.get_mut(k))
+                        {
+                            *vb += dv;
+                            *db += dv * depth_factor;
+                            placed += dv;
+                        }
+                    }
+                }
+            }
+            self.volume_outside += v - placed;
+        }
+        self.distance += distance;
+        Ok(())
+    }
+
+    fn deposit_point(&mut self, y: f64, v: f64, depth_factor: f64) {
+        let u = math::floor((y - self.y0) / self.dy);
+        if u >= 0.0 && u < M as f64 {
+            let k = u as usize;
+            if let (Some(vb), Some(db)) = (self.volume.get_mut(k), self.depth.get_mut(k)) {
+                *vb += v;
+                *db += v * depth_factor;
+                return;
+            }
+        }
+        self.volume_outside += v;
+    }
+
+    /// Mean wear depth per bin (normal to the surface) [m].
+    pub fn depth(&self) -> &[f64; M] {
+        &self.depth
+    }
+    /// Worn volume per bin [m³].
+    pub fn volume(&self) -> &[f64; M] {
+        &self.volume
+    }
+    /// Volume that fell outside the grid [m³].
+    pub fn volume_outside(&self) -> f64 {
+        self.volume_outside
+    }
+    /// Total worn volume, inside and outside the grid [m³].
+    pub fn total_volume(&self) -> f64 {
+        self.volume.iter().sum::<f64>() + self.volume_outside
+    }
+    /// Accumulated running distance [m].
+    pub fn distance(&self) -> f64 {
+        self.distance
+    }
+    /// Lateral centre of bin `k` [m].
+    pub fn bin_centre(&self, k: usize) -> f64 {
+        self.y0 + (k as f64 + 0.5) * self.dy
+    }
+    /// Bin width [m].
+    pub fn bin_width(&self) -> f64 {
+        self.dy
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::fastsim::{Bound, Fastsim50, FastsimInput};
+    use crate::hertz::{self, HertzLimits, Material};
+    use std::boxed::Box;
+
+    fn solved(xi: f64, eta: f64, phi: f64) -> (Box<Fastsim50>, FastsimInput) {
+        let m = Material::default();
+        let p = hertz::solve(1.087, 4.0, 60_000.0, &m, &HertzLimits::default()).unwrap();
+        let inp = FastsimInput::from_hertz(&p, xi, eta, phi, 0.4, 30.0);
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        fs.solve(&inp, &m).unwrap();
+        (fs, inp)
+    }
+
+    #[test]
+    fn map_regions_and_lubrication() {
+        let m = WearMap::DRY;
+        let h = DEFAULT_HARDNESS;
+        assert_eq!(m.coefficient(0.81 * h, 0.1, h), 350e-4);
+        assert_eq!(m.coefficient(0.8 * h, 0.1, h), 4e-4);
+        assert_eq!(m.coefficient(1e9, 0.2, h), 35e-4);
+        assert_eq!(m.coefficient(1e9, 0.7, h), 35e-4);
+        assert_eq!(m.coefficient(1e9, 0.71, h), 5e-4);
+        let l = WearMap::jendel(Lubrication::ManMade);
+        assert!((l.k[0] - 31.82e-4).abs() < 5e-7 && (l.k[2] - 3.18e-4).abs() < 5e-7);
+        let n = WearMap::jendel(Lubrication::Natural);
+        assert!((n.k[0] - 63.64e-4).abs() < 5e-7 && (n.k[3] - 0.91e-4).abs() < 5e-7);
+        assert!(WearMap { v_low: 1.0, ..m }.validate().is_err());
+    }
+
+    /// Distribution volume = Σ k p s(D) ΔA / H computed element by element (public API).
+    #[test]
+    fn volume_conservation_and_linearity() {
+        let (fs, inp) = solved(2e-3, -1e-3, 0.5);
+        let model = WearModel::default();
+        let mut sw = StripWear::<50>::new();
+        let rate = patch_wear(&*fs, &model, &mut sw).unwrap();
+        assert!(rate > 0.0);
+        let d = 1000.0;
+        // independent element-wise Archard volume over running distance D
+        let mut archard = 0.0;
+        for i in 0..50 {
+            for j in 0..50 {
+                let e = fs.element(i, j).unwrap();
+                if e.slip {
+                    let k = model
+                        .map
+                        .coefficient(e.pressure, e.slip_velocity, model.hardness);
+                    let s_d = e.sliding_distance / e.dx * d;
+                    archard += k * e.pressure * s_d * e.dx * e.dy / model.hardness;
+                    assert!((e.slip_velocity - inp.speed * e.sliding_distance / e.dx).abs() < 1e-9);
+                }
+            }
+        }
+        let contact = ContactOnProfile {
+            y_contact: 0.0021,
+            contact_angle: 0.6,
+            rolling_radius: 0.46,
+            lateral: PatchLateral::TowardFlange,
+        };
+        let mut wd = WearDistribution::<200>::new(-0.02, 0.2e-3).unwrap();
+        wd.accumulate(&sw, &contact, d).unwrap();
+        assert!(
+            (wd.total_volume() / archard - 1.0).abs() < 1e-9,
+            "{} {}",
+            wd.total_volume(),
+            archard
+        );
+        assert!(wd.volume_outside().abs() < 1e-12 * archard);
+        // depth integral over profile arc and circumference gives the volume back
+        let cg = 0.6f64.cos();
+        let int: f64 = wd
+            .depth()
+            .iter()
+            .map(|z| z * 2.0 * core::f64::consts::PI * 0.46 * wd.bin_width() / cg)
+            .sum();
+        assert!((int / archard - 1.0).abs() < 1e-9);
+        // linear in running distance
+        let mut w2 = WearDistribution::<200>::new(-0.02, 0.2e-3).unwrap();
+        w2.accumulate(&sw, &contact, 2.0 * d).unwrap();
+        for (a, b) in wd.depth().iter().zip(w2.depth().iter()) {
+            assert!((b - 2.0 * a).abs() <= 1e-12 * b.abs());
+        }
+        // partially outside: still conserved
+        let mut w3 = WearDistribution::<10>::new(0.0, 0.2e-3).unwrap();
+        w3.accumulate(&sw, &contact, d).unwrap();
+        assert!(w3.volume_outside() > 0.0);
+        assert!((w3.total_volume() / archard - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn adhesion_gives_no_wear() {
+        let (fs, _) = solved(1e-8, 0.0, 0.0);
+        let mut sw = StripWear::<50>::new();
+        // full adhesion at this creepage
+        for i in 0..50 {
+            for j in 0..50 {
+                assert!(!fs.element(i, j).unwrap().slip);
+            }
+        }
+        assert_eq!(
+            patch_wear(&*fs, &WearModel::default(), &mut sw).unwrap(),
+            0.0
+        );
+        let (fs, _) = solved(0.0, 0.0, 0.0);
+        assert_eq!(
+            patch_wear(&*fs, &WearModel::default(), &mut sw).unwrap(),
+            0.0
+        );
+        assert!(sw.depth_per_passage.iter().all(|d| *d == 0.0));
+        let fresh = Box::new(Fastsim50::new().unwrap());
+        assert_eq!(
+            patch_wear(&*fresh, &WearModel::default(), &mut sw),
+            Err(WearError::NotSolved)
+        );
+        let _ = Bound::Elliptic;
+    }
+
+    #[test]
+    fn mapping_orientation() {
+        let (fs, _) = solved(0.0, 0.0, 2.0); // spin: asymmetric lateral wear
+        let mut sw = StripWear::<50>::new();
+        patch_wear(&*fs, &WearModel::default(), &mut sw).unwrap();
+        let mk = |lat| {
+            let mut w = WearDistribution::<100>::new(-0.01, 0.2e-3).unwrap();
+            let c = ContactOnProfile {
+                y_contact: 0.0,
+                contact_angle: 0.0,
+                rolling_radius: 0.46,
+                lateral: lat,
+            };
+            w.accumulate(&sw, &c, 1.0).unwrap();
+            w
+        };
+        let f = mk(PatchLateral::TowardField);
+        let g = mk(PatchLateral::TowardFlange);
+        for k in 0..100 {
+            let a = f.depth()[k];
+            let b = g.depth()[99 - k];
+            assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-30), "{k}: {a} {b}");
+        }
+        let bad = ContactOnProfile {
+            y_contact: 0.0,
+            contact_angle: 2.0,
+            rolling_radius: 0.46,
+            lateral: PatchLateral::TowardField,
+        };
+        let mut w = WearDistribution::<4>::new(0.0, 1e-3).unwrap();
+        assert_eq!(w.accumulate(&sw, &bad, 1.0), Err(WearError::InvalidContact));
+        assert!(WearDistribution::<4>::new(0.0, 0.0).is_err());
+    }
+}
