@@ -687,6 +687,32 @@ mod tests {
         }
     }
 
+    /// CONTACT examples/fastsim (reference.md §3): pure Kalker flexibilities, and the spin case
+    /// against CONTACT's elliptic-bound FASTSIM (which blends the L's: loose tolerances).
+    #[test]
+    fn contact_fastsim_example() {
+        let (l, _) = flexibilities(8e-3, 4e-3, &mat()).unwrap();
+        for (g, w) in l.iter().zip([5.000e-5, 5.233e-5, 4.079e-5]) {
+            assert!((g / (w * 1e-9) - 1.0).abs() < 5e-4, "{g} vs {w}e-9");
+        }
+        let mut fs = Box::new(Fastsim50::new().unwrap());
+        let inp = FastsimInput {
+            a: 8e-3,
+            b: 4e-3,
+            normal_force: 82e3,
+            xi: 0.0,
+            eta: -6.25e-4,
+            phi: 0.625,
+            mu: 0.3,
+            speed: 1.0,
+            bound: Bound::Elliptic,
+        };
+        let r = fs.solve(&inp, &mat()).unwrap();
+        let fy = r.fy / (0.3 * 82e3);
+        assert!((fy / -0.6016 - 1.0).abs() < 0.015, "Fy/μN = {fy}");
+        assert!((r.mz / -45.30 - 1.0).abs() < 0.05, "Mz = {} N·m", r.mz);
+    }
+
     fn analytic_fx(kappa: f64) -> f64 {
         // Fx/(μN) = (2/π) ∫ f(κ, h(v)) dv, Gauss–Legendre on v = sin t for smoothness.
         let n = 4000;
