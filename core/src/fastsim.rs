@@ -305,6 +305,8 @@ pub struct Fastsim<const NX: usize, const NY: usize> {
     ty: [[f64; NY]; NX],
     /// |w|² of slipping elements; −1 marks adhesion.
     w2: [[f64; NY]; NX],
+    /// Number of slipping elements per row `i` (lets the wear kernel skip adhesion rows).
+    row_slips: [u32; NX],
     // last solution
     a: f64,
     b: f64,
@@ -337,6 +339,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
             tx: [[0.0; NY]; NX],
             ty: [[0.0; NY]; NX],
             w2: [[0.0; NY]; NX],
+            row_slips: [0; NX],
             a: 0.0,
             b: 0.0,
             p_scale: 0.0,
@@ -487,11 +490,12 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
         sc.a3 = [0.0; NY];
         let eta_l2 = eta / l2;
         let phi_l3 = phi / l3;
-        for (i, ((row_x, row_y), row_w)) in self
+        for (i, (((row_x, row_y), row_w), nslip)) in self
             .tx
             .iter_mut()
             .zip(self.ty.iter_mut())
             .zip(self.w2.iter_mut())
+            .zip(self.row_slips.iter_mut())
             .enumerate()
         {
             let (Some(&si), Some(&smid), Some(&stp), Some(&qi)) =
@@ -499,6 +503,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
             else {
                 break;
             };
+            let mut count = 0u32;
             // `j < NY` on `[_; NY]` arrays: bounds proven by the loop range.
             for j in 0..NY {
                 let half = sc.half[j];
@@ -513,6 +518,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
                     let wx = sc.wx[j];
                     let wy = eta + phi * half * si;
                     row_w[j] = wx * wx + wy * wy;
+                    count += 1;
                     sc.a3[j] += 1.0;
                     (txn * f, tyn * f)
                 } else {
@@ -527,6 +533,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
                 sc.a1[j] += ty;
                 sc.a2[j] += si * ty;
             }
+            *nslip = count;
         }
         // Totals: element area Δx_j Δy.
         let dy = 2.0 * b / NY as f64;
@@ -567,6 +574,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
         for row in self.w2.iter_mut() {
             *row = [-1.0; NY];
         }
+        self.row_slips = [0; NX];
         let cell = 2.0 / NX as f64;
         for (st, (&yn, &h)) in self
             .strips
@@ -627,6 +635,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
             hs: &self.hs,
             q_ell: &self.q_ell,
             w2: &self.w2,
+            row_slips: &self.row_slips,
             p_scale: self.p_scale,
             speed: self.speed,
             dy: 2.0 * self.b / NY as f64,
@@ -645,6 +654,7 @@ pub(crate) struct WearView<'a, const NX: usize, const NY: usize> {
     pub(crate) hs: &'a [f64; NY],
     pub(crate) q_ell: &'a [f64; NX],
     pub(crate) w2: &'a [[f64; NY]; NX],
+    pub(crate) row_slips: &'a [u32; NX],
     pub(crate) p_scale: f64,
     pub(crate) speed: f64,
     pub(crate) dy: f64,

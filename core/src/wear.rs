@@ -238,7 +238,15 @@ pub fn patch_wear<const NX: usize, const NY: usize>(
     // acc_j = Σ_i k p_i |w_i| (pressure without the strip factor: p_i = p_strip_j q_i).
     let mut acc = [0.0f64; NY];
     let map = &model.map;
-    for (row, &q) in view.w2.iter().zip(view.q_ell.iter()) {
+    for ((row, &q), &nslip) in view
+        .w2
+        .iter()
+        .zip(view.q_ell.iter())
+        .zip(view.row_slips.iter())
+    {
+        if nslip == 0 {
+            continue; // whole row in adhesion
+        }
         for ((a, &w2), &hj) in acc.iter_mut().zip(row.iter()).zip(view.hs.iter()) {
             // adhesion elements carry w² < 0; slip at zero rigid slip does not wear either
             if w2 > 0.0 {
