@@ -770,7 +770,7 @@ mod tests {
             assert!((an - want).abs() < 6e-4, "analytic {an} vs table {want}");
             let d = got - an;
             worst = worst.max(d.abs());
-            assert!(d.abs() < 4e-3, "ξ={xi}: 50×50 {got} vs analytic {an}");
+            assert!(d.abs() < 3e-4, "ξ={xi}: 50×50 {got} vs analytic {an}");
             std::println!("xi {xi:e}: fastsim {got:.5} analytic {an:.5} diff {d:+.2e}");
         }
         std::println!("worst |diff| {worst:e}");
