@@ -3,3 +3,5 @@
 
 pub mod commands;
 pub mod formats;
+pub mod plot;
+pub mod setup;

@@ -1,1 +1,155 @@
-//! Command implementations.
+//! Command implementations and the command-line grammar (clap). The binary only parses the
+//! arguments, calls [`run`] and prints errors (`error: …`, exit code 1). Every command and its
+//! output columns/keys are documented in `docs/cli.md`.
+
+pub mod conicity;
+pub mod geometry;
+pub mod profile;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::formats::ProfileKind;
+
+/// wearcore command-line tool: profile files, wheel–rail contact geometry, equivalent conicity.
+#[derive(Debug, Parser)]
+#[command(name = "wearcore-cli", version, about)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Top-level commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Profile files: info, convert, standard profiles.
+    #[command(subcommand)]
+    Profile(profile::ProfileCommand),
+    /// Contact geometry functions of a wheelset over its lateral displacement.
+    Geometry(geometry::GeometryArgs),
+    /// EN 15302 equivalent conicity from Δr data or from a wheel/rail pair.
+    Conicity(conicity::ConicityArgs),
+}
+
+/// `--kind` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum KindArg {
+    /// Wheel profile.
+    Wheel,
+    /// Rail profile.
+    Rail,
+}
+
+impl From<KindArg> for ProfileKind {
+    fn from(k: KindArg) -> Self {
+        match k {
+            KindArg::Wheel => ProfileKind::Wheel,
+            KindArg::Rail => ProfileKind::Rail,
+        }
+    }
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Profile(c) => profile::run(c),
+        Command::Geometry(a) => geometry::run(&a),
+        Command::Conicity(a) => conicity::run(&a),
+    }
+}
+
+/// Writes `text` to `out` (a file) or to stdout. A closed stdout pipe is not an error.
+pub fn emit(out: Option<&Path>, text: &str) -> Result<()> {
+    match out {
+        Some(p) => {
+            std::fs::write(p, text).with_context(|| format!("{}: cannot write", p.display()))
+        }
+        None => {
+            let mut so = std::io::stdout().lock();
+            match so.write_all(text.as_bytes()).and_then(|_| so.flush()) {
+                Ok(()) => Ok(()),
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+                Err(e) => Err(e).context("cannot write to stdout"),
+            }
+        }
+    }
+}
+
+/// Serialises `v` as pretty JSON with a final newline.
+pub fn to_json<T: serde::Serialize>(v: &T) -> Result<String> {
+    let mut s = serde_json::to_string_pretty(v).context("cannot serialise the output as JSON")?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// A number for CSV/text output: fixed `decimals`, trailing zeros removed (`-10.000000` → `-10`,
+/// `-0` → `0`); non-finite values give an empty field.
+pub fn num(v: f64, decimals: usize) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    let mut s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        while s.ends_with('0') {
+            s.pop();
+        }
+        if s.ends_with('.') {
+            s.pop();
+        }
+    }
+    if s == "-0" {
+        s = "0".to_string();
+    }
+    s
+}
+
+/// `v` rounded to 1e-9 (removes the binary noise of `from + i·step` for output).
+pub fn clean(v: f64) -> f64 {
+    let r = (v * 1e9).round() / 1e9;
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
+}
+
+/// Common output options.
+#[derive(Debug, Clone, clap::Args)]
+pub struct OutputArgs {
+    /// Machine-readable JSON output instead of CSV/text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the output to FILE instead of stdout.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// Wheelset/track options shared by `geometry` and `conicity`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct TrackArgs {
+    /// The rail file already includes the rail inclination (e.g. the Manchester benchmark rail):
+    /// it is mounted as it is (inclination 0).
+    #[arg(long)]
+    pub rail_canted: bool,
+    /// Rail inclination applied when mounting the rail: 1:40 (default), 1:20, none, 1:N or an
+    /// angle in rad.
+    #[arg(long, value_name = "INCL", allow_hyphen_values = true)]
+    pub inclination: Option<String>,
+    /// Track gauge [mm] between the gauge points 14 mm below the top of rail.
+    #[arg(long, value_name = "MM", default_value_t = 1435.0)]
+    pub gauge: f64,
+    /// Flange-back (inner face) distance of the wheelset [mm].
+    #[arg(long, value_name = "MM", default_value_t = 1360.0)]
+    pub flange_back: f64,
+    /// Nominal rolling radius at the running circle [mm].
+    #[arg(long, value_name = "MM", default_value_t = 460.0)]
+    pub radius: f64,
+    /// Smoothing cut-off wavelength [mm] for the profiles (default: 0 for SIMPACK/plain, 2 for
+    /// MiniProf files).
+    #[arg(long, value_name = "MM")]
+    pub smooth: Option<f64>,
+}

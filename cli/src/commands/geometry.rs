@@ -1,0 +1,432 @@
+//! `geometry`: the contact geometry functions of a wheelset over its lateral displacement
+//! (docs/cli.md; columns in docs/formats.md, "Geometry output (CSV/JSON)").
+
+use std::path::PathBuf;
+
+use anyhow::{anyhow, bail, Result};
+use serde::Serialize;
+use wearcore::contact::{
+    ContactGeometry, ContactPoint, ContactWork, DetectionParams, WheelContacts, WheelsetContact,
+};
+use wearcore::geometry::LateralGrid;
+use wearcore::wheelset::Side;
+
+use super::{clean, emit, num, to_json, OutputArgs, TrackArgs};
+use crate::formats::ProfileKind;
+use crate::setup::{self, CliProfile, CliRail, LoadOptions, Loaded};
+
+/// Arguments of `geometry`.
+#[derive(Debug, clap::Args)]
+pub struct GeometryArgs {
+    /// Wheel profile file (used for both wheels unless --wheel-right is given).
+    #[arg(long, value_name = "FILE")]
+    pub wheel: PathBuf,
+    /// Rail profile file (used for both rails unless --rail-right is given).
+    #[arg(long, value_name = "FILE")]
+    pub rail: PathBuf,
+    /// Optional different right wheel profile.
+    #[arg(long, value_name = "FILE")]
+    pub wheel_right: Option<PathBuf>,
+    /// Optional different right rail profile.
+    #[arg(long, value_name = "FILE")]
+    pub rail_right: Option<PathBuf>,
+    /// Lateral displacements FROM:TO:STEP [mm].
+    #[arg(
+        long,
+        value_name = "FROM:TO:STEP",
+        default_value = "-10:10:0.1",
+        allow_hyphen_values = true
+    )]
+    pub y: String,
+    /// Vertical load per wheel [N]: report the Winkler contact patches (default: rigid
+    /// contact points only).
+    #[arg(long, value_name = "N")]
+    pub load: Option<f64>,
+    /// Also write an SVG plot of Δr(y) and the contact positions on the wheels.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Wheelset/track options.
+    #[command(flatten)]
+    pub track: TrackArgs,
+    /// Output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// One contact in the JSON output (mm, rad, 1/mm, N).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ContactOut {
+    /// Lateral position on the wheel profile [mm].
+    pub y_wheel_mm: f64,
+    /// Lateral position on the (mounted) rail profile [mm].
+    pub y_rail_mm: f64,
+    /// Contact angle [rad].
+    pub angle_rad: f64,
+    /// Rolling radius [mm].
+    pub rolling_radius_mm: f64,
+    /// Wheel profile curvature [1/mm] (profile frame, z up).
+    pub curv_wheel_per_mm: f64,
+    /// Rail profile curvature [1/mm] (profile frame, z up).
+    pub curv_rail_per_mm: f64,
+    /// Rigid: gap above the deepest point [mm]; Winkler: maximum interpenetration [mm].
+    pub penetration_mm: f64,
+    /// Winkler: normal load of the patch [N]; rigid: 0.
+    pub load_n: f64,
+    /// Winkler: patch width [mm]; rigid: 0.
+    pub width_mm: f64,
+}
+
+impl From<&ContactPoint> for ContactOut {
+    fn from(c: &ContactPoint) -> Self {
+        Self {
+            y_wheel_mm: c.y_wheel * 1e3,
+            y_rail_mm: c.y_rail * 1e3,
+            angle_rad: c.angle,
+            rolling_radius_mm: c.rolling_radius * 1e3,
+            curv_wheel_per_mm: c.curv_wheel * 1e-3,
+            curv_rail_per_mm: c.curv_rail * 1e-3,
+            penetration_mm: c.penetration * 1e3,
+            load_n: c.load,
+            width_mm: c.width * 1e3,
+        }
+    }
+}
+
+/// One wheel in the JSON output.
+#[derive(Debug, Clone, Serialize)]
+pub struct WheelOut {
+    /// `L` or `R`.
+    pub wheel: String,
+    /// The contact list: rigid points without `--load`, Winkler patches with it (by y_wheel).
+    pub contacts: Vec<ContactOut>,
+    /// The rigid contact points (by y_wheel).
+    pub rigid: Vec<ContactOut>,
+    /// Winkler vertical approach [mm] (0 without load).
+    pub approach_mm: f64,
+}
+
+/// One lateral position in the JSON output.
+#[derive(Debug, Clone, Serialize)]
+pub struct RowOut {
+    /// Lateral displacement of the wheelset [mm] (+ to the left).
+    pub y_mm: f64,
+    /// Roll angle [rad] (+ lifts the left wheel).
+    pub roll_rad: f64,
+    /// Axle height relative to r0 above the top of rail [mm].
+    pub height_mm: f64,
+    /// r_left − r_right of the main rigid contacts [mm] (null if a wheel has no contact).
+    pub delta_r_mm: Option<f64>,
+    /// `[L, R]`.
+    pub wheels: Vec<WheelOut>,
+}
+
+/// The contact list of a wheel (Winkler patches with a load, else rigid points).
+fn contact_list(w: &WheelContacts, loaded: bool) -> &[ContactPoint] {
+    if loaded {
+        &w.flexible
+    } else {
+        &w.rigid
+    }
+}
+
+/// Main and second contact: rigid by increasing gap, Winkler by decreasing load.
+fn ranked(list: &[ContactPoint], loaded: bool) -> Vec<ContactPoint> {
+    let mut v = list.to_vec();
+    if loaded {
+        v.sort_by(|a, b| {
+            b.load
+                .total_cmp(&a.load)
+                .then(a.y_wheel.total_cmp(&b.y_wheel))
+        });
+    } else {
+        v.sort_by(|a, b| {
+            a.penetration
+                .total_cmp(&b.penetration)
+                .then(a.y_wheel.total_cmp(&b.y_wheel))
+        });
+    }
+    v
+}
+
+/// Per-contact CSV fields, in column order.
+const CONTACT_FIELDS: [&str; 9] = [
+    "y_wheel_mm",
+    "y_rail_mm",
+    "angle_rad",
+    "rolling_radius_mm",
+    "curv_wheel_per_mm",
+    "curv_rail_per_mm",
+    "penetration_mm",
+    "load_n",
+    "width_mm",
+];
+
+/// The CSV header line (without newline).
+pub fn csv_header() -> String {
+    let mut h = vec![
+        "y_mm".to_string(),
+        "roll_mrad".into(),
+        "height_mm".into(),
+        "delta_r_mm".into(),
+        "n_left".into(),
+        "n_right".into(),
+    ];
+    for s in ["L", "L2", "R", "R2"] {
+        for f in CONTACT_FIELDS {
+            h.push(format!("{s}_{f}"));
+        }
+    }
+    h.join(",")
+}
+
+fn csv_contact(c: Option<&ContactPoint>, out: &mut Vec<String>) {
+    match c {
+        Some(c) => {
+            let o = ContactOut::from(c);
+            out.push(num(o.y_wheel_mm, 6));
+            out.push(num(o.y_rail_mm, 6));
+            out.push(num(o.angle_rad, 9));
+            out.push(num(o.rolling_radius_mm, 6));
+            out.push(num(o.curv_wheel_per_mm, 9));
+            out.push(num(o.curv_rail_per_mm, 9));
+            out.push(num(o.penetration_mm, 9));
+            out.push(num(o.load_n, 3));
+            out.push(num(o.width_mm, 6));
+        }
+        None => out.extend(std::iter::repeat_n(String::new(), CONTACT_FIELDS.len())),
+    }
+}
+
+/// Profiles and mounted rails of one wheelset on its track.
+pub struct Setup {
+    /// Left and right wheel (the right one only if different).
+    pub wheels: (Loaded, Option<Loaded>),
+    /// Left and right mounted rail.
+    pub rails: (Box<CliRail>, Option<Box<CliRail>>),
+    /// Wheelset dimensions.
+    pub wheelset: wearcore::wheelset::WheelsetGeometry,
+    /// Track dimensions.
+    pub track: wearcore::wheelset::TrackGeometry,
+}
+
+impl Setup {
+    /// Loads the profiles and mounts the rails.
+    pub fn load(
+        wheel: &std::path::Path,
+        rail: &std::path::Path,
+        wheel_right: Option<&std::path::Path>,
+        rail_right: Option<&std::path::Path>,
+        t: &TrackArgs,
+    ) -> Result<Self> {
+        let incl = setup::effective_inclination(t.rail_canted, t.inclination.as_deref())?;
+        let (wheelset, track) = setup::wheelset_track(t.gauge, t.flange_back, t.radius, incl)?;
+        let opts = LoadOptions {
+            smooth_mm: t.smooth,
+            keep_knots: false,
+        };
+        let w = setup::load_profile(wheel, Some(ProfileKind::Wheel), &opts)?;
+        let wr = match wheel_right {
+            Some(p) => Some(setup::load_profile(p, Some(ProfileKind::Wheel), &opts)?),
+            None => None,
+        };
+        let r = setup::load_profile(rail, Some(ProfileKind::Rail), &opts)?;
+        let rl = setup::mount_rail(&r, incl)?;
+        let rr = match rail_right {
+            Some(p) => {
+                let r = setup::load_profile(p, Some(ProfileKind::Rail), &opts)?;
+                Some(setup::mount_rail(&r, incl)?)
+            }
+            None => None,
+        };
+        Ok(Self {
+            wheels: (w, wr),
+            rails: (rl, rr),
+            wheelset,
+            track,
+        })
+    }
+
+    /// The contact problem.
+    pub fn geometry(&self) -> Result<ContactGeometry<'_, { setup::CAPACITY }>> {
+        let wl: &CliProfile = &self.wheels.0.profile;
+        let wr: &CliProfile = self.wheels.1.as_ref().map_or(wl, |l| &l.profile);
+        let rl: &CliRail = &self.rails.0;
+        let rr: &CliRail = self.rails.1.as_deref().unwrap_or(rl);
+        ContactGeometry::new(
+            [wl, wr],
+            [rl, rr],
+            self.wheelset,
+            &self.track,
+            DetectionParams::default(),
+        )
+        .map_err(|e| anyhow!("cannot set up the contact problem: {e}"))
+    }
+}
+
+/// Runs `geometry`.
+pub fn run(a: &GeometryArgs) -> Result<()> {
+    let grid = setup::parse_grid(&a.y, "--y")?;
+    let load = match a.load {
+        Some(l) if !(l.is_finite() && l > 0.0) => {
+            bail!("--load must be a positive force in N, got {l}")
+        }
+        Some(l) => l,
+        None => 0.0,
+    };
+    let s = Setup::load(
+        &a.wheel,
+        &a.rail,
+        a.wheel_right.as_deref(),
+        a.rail_right.as_deref(),
+        &a.track,
+    )?;
+    let geo = s.geometry()?;
+    let rows = compute(&geo, &grid, load)?;
+    let loaded = load > 0.0;
+    let text = if a.output.json {
+        to_json(&rows.iter().map(|c| row_json(c, loaded)).collect::<Vec<_>>())?
+    } else {
+        let mut t = csv_header();
+        t.push('\n');
+        for c in &rows {
+            t.push_str(&row_csv(c, loaded));
+            t.push('\n');
+        }
+        t
+    };
+    emit(a.output.out.as_deref(), &text)?;
+    if let Some(svg) = &a.svg {
+        let data: Vec<crate::plot::GeometryPoint> = rows
+            .iter()
+            .map(|c| crate::plot::GeometryPoint {
+                y_mm: clean(c.y * 1e3),
+                delta_r_mm: c.delta_r().map(|d| d * 1e3),
+                contacts_mm: [0, 1].map(|k| {
+                    contact_list(&c.wheels[k], loaded)
+                        .iter()
+                        .map(|p| p.y_wheel * 1e3)
+                        .collect()
+                }),
+            })
+            .collect();
+        let title = format!("{} on {}", file_name(&a.wheel), file_name(&a.rail));
+        let doc = crate::plot::geometry_svg(&title, &data);
+        std::fs::write(svg, doc).map_err(|e| anyhow!("{}: cannot write: {e}", svg.display()))?;
+    }
+    Ok(())
+}
+
+fn file_name(p: &std::path::Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| p.display().to_string())
+}
+
+/// Solves every position of `grid` (loads `[load, load]`, 0 = rigid only); results in
+/// increasing `y`.
+///
+/// Like [`wearcore::geometry::sweep`] (same solver, warm-started roll), but the sweep starts at the
+/// position nearest `y = 0` and walks outward in both directions (so each warm start comes from
+/// the tread side of a flange-contact transition), and a position whose warm-started roll
+/// iteration does not converge is retried from roll 0 (cold start). Needed because the core's
+/// warm start fails at some flange-contact transitions (e.g. the Manchester pair at
+/// y = −6.2 mm coming from −6.3 mm); see docs/cli.md.
+pub fn compute(
+    geo: &ContactGeometry<'_, { setup::CAPACITY }>,
+    grid: &LateralGrid,
+    load: f64,
+) -> Result<Vec<WheelsetContact>> {
+    let n = grid.len().map_err(|e| anyhow!("--y: {e}"))?;
+    let mut work = Box::new(ContactWork::<1024, 1024>::new());
+    let mut out: Vec<Option<WheelsetContact>> = vec![None; n];
+    let i0 = (0..n)
+        .min_by(|&a, &b| grid.at(a).abs().total_cmp(&grid.at(b).abs()))
+        .unwrap_or(0);
+    let loads = [load, load];
+    let solve = |i: usize, guess: f64, work: &mut ContactWork<1024, 1024>| {
+        let y = grid.at(i);
+        geo.solve(y, loads, guess, work)
+            .or_else(|_| geo.solve(y, loads, 0.0, work))
+            .map_err(|e| anyhow!("contact geometry at y = {} mm: {e}", num(clean(y * 1e3), 6)))
+    };
+    let first = solve(i0, 0.0, &mut work)?;
+    let roll0 = first.roll;
+    out[i0] = Some(first);
+    let mut roll = roll0;
+    for (i, slot) in out.iter_mut().enumerate().skip(i0 + 1) {
+        let c = solve(i, roll, &mut work)?;
+        roll = c.roll;
+        *slot = Some(c);
+    }
+    roll = roll0;
+    for (i, slot) in out.iter_mut().enumerate().take(i0).rev() {
+        let c = solve(i, roll, &mut work)?;
+        roll = c.roll;
+        *slot = Some(c);
+    }
+    Ok(out.into_iter().flatten().collect())
+}
+
+/// `Δr(y) = r_left − r_right` [m] of the main rigid contacts on `grid` (as
+/// [`wearcore::geometry::delta_r_table`], with the sweep of [`compute`]). A position where a wheel has no
+/// contact is an error.
+pub fn delta_r(
+    geo: &ContactGeometry<'_, { setup::CAPACITY }>,
+    grid: &LateralGrid,
+) -> Result<Vec<f64>> {
+    compute(geo, grid, 0.0)?
+        .iter()
+        .map(|c| {
+            c.delta_r().ok_or_else(|| {
+                anyhow!(
+                    "Δr at y = {} mm: a wheel has no contact with its rail",
+                    num(clean(c.y * 1e3), 6)
+                )
+            })
+        })
+        .collect()
+}
+
+/// The JSON record of one position.
+pub fn row_json(c: &WheelsetContact, loaded: bool) -> RowOut {
+    RowOut {
+        y_mm: clean(c.y * 1e3),
+        roll_rad: c.roll,
+        height_mm: c.height * 1e3,
+        delta_r_mm: c.delta_r().map(|d| d * 1e3),
+        wheels: Side::BOTH
+            .iter()
+            .map(|&side| {
+                let w = c.wheel(side);
+                WheelOut {
+                    wheel: side.letter().to_string(),
+                    contacts: contact_list(w, loaded)
+                        .iter()
+                        .map(ContactOut::from)
+                        .collect(),
+                    rigid: w.rigid.iter().map(ContactOut::from).collect(),
+                    approach_mm: w.approach * 1e3,
+                }
+            })
+            .collect(),
+    }
+}
+
+/// The CSV line of one position (without newline).
+pub fn row_csv(c: &WheelsetContact, loaded: bool) -> String {
+    let mut f = vec![
+        num(clean(c.y * 1e3), 6),
+        num(c.roll * 1e3, 9),
+        num(c.height * 1e3, 9),
+        c.delta_r().map(|d| num(d * 1e3, 9)).unwrap_or_default(),
+    ];
+    for side in Side::BOTH {
+        f.push(contact_list(c.wheel(side), loaded).len().to_string());
+    }
+    for side in Side::BOTH {
+        let r = ranked(contact_list(c.wheel(side), loaded), loaded);
+        csv_contact(r.first(), &mut f);
+        csv_contact(r.get(1), &mut f);
+    }
+    f.join(",")
+}

@@ -1,0 +1,258 @@
+//! Minimal hand-written SVG plots (no plotting crate, no fonts needed: text is left to the SVG
+//! viewer). `geometry --svg` draws two panels over the lateral displacement `y`:
+//! the rolling-radius difference Δr(y) and the contact positions on the left and right wheel
+//! profiles (`y_wheel`, one marker per contact, so two-point contact and contact jumps show).
+
+use std::fmt::Write;
+
+/// One lateral position of a geometry sweep, in mm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeometryPoint {
+    /// Lateral displacement of the wheelset [mm].
+    pub y_mm: f64,
+    /// Δr = r_left − r_right [mm] (None: a wheel has no contact).
+    pub delta_r_mm: Option<f64>,
+    /// Contact positions on the wheel profiles [mm], `[left, right]`.
+    pub contacts_mm: [Vec<f64>; 2],
+}
+
+const W: f64 = 800.0;
+const PANEL_H: f64 = 300.0;
+const LEFT: f64 = 70.0;
+const RIGHT: f64 = 20.0;
+const TOP: f64 = 40.0;
+const GAP: f64 = 60.0;
+const COLORS: [&str; 2] = ["#1f77b4", "#d62728"];
+
+/// "Nice" tick positions covering `[lo, hi]`.
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let span = (hi - lo).abs().max(1e-12);
+    let raw = span / 6.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| span / s <= 8.0)
+        .unwrap_or(10.0 * mag);
+    let mut t = (lo / step).ceil() * step;
+    let mut v = Vec::new();
+    while t <= hi + 1e-9 * span && v.len() < 50 {
+        v.push(if t.abs() < 1e-12 * span { 0.0 } else { t });
+        t += step;
+    }
+    v
+}
+
+fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    if hi - lo < 1e-9 {
+        return (lo - 1.0, hi + 1.0);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+struct Panel {
+    y0: f64,
+    x: (f64, f64),
+    v: (f64, f64),
+}
+
+impl Panel {
+    fn px(&self, x: f64) -> f64 {
+        LEFT + (x - self.x.0) / (self.x.1 - self.x.0) * (W - LEFT - RIGHT)
+    }
+    fn py(&self, v: f64) -> f64 {
+        self.y0 + PANEL_H - (v - self.v.0) / (self.v.1 - self.v.0) * PANEL_H
+    }
+    fn frame(&self, s: &mut String, xlabel: &str, ylabel: &str) {
+        let (x0, x1) = (LEFT, W - RIGHT);
+        let (y0, y1) = (self.y0, self.y0 + PANEL_H);
+        let _ = writeln!(
+            s,
+            r##"<rect x="{x0}" y="{y0}" width="{}" height="{PANEL_H}" fill="none" stroke="#000"/>"##,
+            x1 - x0
+        );
+        for t in ticks(self.x.0, self.x.1) {
+            let p = self.px(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{p:.2}" y1="{y0}" x2="{p:.2}" y2="{y1}" stroke="#ddd"/><text x="{p:.2}" y="{:.2}" text-anchor="middle">{}</text>"##,
+                y1 + 16.0,
+                fmt_tick(t)
+            );
+        }
+        for t in ticks(self.v.0, self.v.1) {
+            let p = self.py(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{x0}" y1="{p:.2}" x2="{x1}" y2="{p:.2}" stroke="#ddd"/><text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"##,
+                x0 - 5.0,
+                p + 4.0,
+                fmt_tick(t)
+            );
+        }
+        let _ = writeln!(
+            s,
+            r##"<text x="{:.2}" y="{:.2}" text-anchor="middle">{}</text>"##,
+            0.5 * (x0 + x1),
+            y1 + 34.0,
+            esc(xlabel)
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="15" y="{:.2}" text-anchor="middle" transform="rotate(-90 15 {:.2})">{}</text>"##,
+            0.5 * (y0 + y1),
+            0.5 * (y0 + y1),
+            esc(ylabel)
+        );
+    }
+}
+
+fn fmt_tick(t: f64) -> String {
+    let s = format!("{t:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// SVG document: Δr(y) (top) and the wheel contact positions y_wheel(y) (bottom, left wheel
+/// blue, right wheel red).
+pub fn geometry_svg(title: &str, data: &[GeometryPoint]) -> String {
+    let (x_lo, x_hi) = data
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), d| {
+            (l.min(d.y_mm), h.max(d.y_mm))
+        });
+    let xr = if x_lo.is_finite() && x_hi > x_lo {
+        (x_lo, x_hi)
+    } else {
+        range(data.iter().map(|d| d.y_mm))
+    };
+    let top = Panel {
+        y0: TOP,
+        x: xr,
+        v: range(data.iter().filter_map(|d| d.delta_r_mm)),
+    };
+    let bottom = Panel {
+        y0: TOP + PANEL_H + GAP,
+        x: xr,
+        v: range(
+            data.iter()
+                .flat_map(|d| d.contacts_mm.iter().flatten().copied()),
+        ),
+    };
+    let h = TOP + 2.0 * PANEL_H + GAP + 50.0;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{h}" viewBox="0 0 {W} {h}" font-family="sans-serif" font-size="12">"##
+    );
+    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#fff"/>"##);
+    let _ = writeln!(
+        s,
+        r##"<text x="{:.1}" y="22" text-anchor="middle" font-size="14">{}</text>"##,
+        W / 2.0,
+        esc(title)
+    );
+    top.frame(
+        &mut s,
+        "wheelset lateral displacement y [mm]",
+        "Δr = r_L − r_R [mm]",
+    );
+    // Δr polyline, broken where undefined
+    let mut seg: Vec<String> = Vec::new();
+    let flush = |seg: &mut Vec<String>, s: &mut String| {
+        if seg.len() > 1 {
+            let _ = writeln!(
+                s,
+                r##"<polyline fill="none" stroke="#000" stroke-width="1.5" points="{}"/>"##,
+                seg.join(" ")
+            );
+        }
+        seg.clear();
+    };
+    for d in data {
+        match d.delta_r_mm {
+            Some(v) => seg.push(format!("{:.2},{:.2}", top.px(d.y_mm), top.py(v))),
+            None => flush(&mut seg, &mut s),
+        }
+    }
+    flush(&mut seg, &mut s);
+    bottom.frame(
+        &mut s,
+        "wheelset lateral displacement y [mm]",
+        "contact on wheel y_wheel [mm]",
+    );
+    for (k, color) in COLORS.iter().enumerate() {
+        for d in data {
+            if let Some(list) = d.contacts_mm.get(k) {
+                for &c in list {
+                    let _ = writeln!(
+                        s,
+                        r##"<circle cx="{:.2}" cy="{:.2}" r="1.8" fill="{color}"/>"##,
+                        bottom.px(d.y_mm),
+                        bottom.py(c)
+                    );
+                }
+            }
+        }
+    }
+    let ly = bottom.y0 + 14.0;
+    for (k, (color, name)) in COLORS.iter().zip(["left wheel", "right wheel"]).enumerate() {
+        let lx = LEFT + 10.0 + 110.0 * k as f64;
+        let _ = writeln!(
+            s,
+            r##"<circle cx="{lx}" cy="{:.1}" r="4" fill="{color}"/><text x="{}" y="{:.1}">{name}</text>"##,
+            ly - 4.0,
+            lx + 8.0,
+            ly
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_cover_range() {
+        let t = ticks(-10.0, 10.0);
+        assert!(t.contains(&0.0) && t.first().unwrap() >= &-10.0 && t.last().unwrap() <= &10.0);
+        assert!(t.len() >= 3 && t.len() <= 9, "{t:?}");
+    }
+
+    #[test]
+    fn svg_is_well_formed_enough() {
+        let d: Vec<GeometryPoint> = (0..5)
+            .map(|i| GeometryPoint {
+                y_mm: i as f64,
+                delta_r_mm: if i == 2 { None } else { Some(0.1 * i as f64) },
+                contacts_mm: [vec![i as f64], vec![-(i as f64), 3.0]],
+            })
+            .collect();
+        let s = geometry_svg("a <b>", &d);
+        assert!(s.starts_with("<svg") && s.ends_with("</svg>\n"));
+        assert_eq!(s.matches("<polyline").count(), 2);
+        assert_eq!(s.matches("<circle").count(), 15 + 2);
+        assert!(s.contains("a &lt;b&gt;"));
+    }
+}
