@@ -322,6 +322,12 @@ fn file_name(p: &std::path::Path) -> String {
         .unwrap_or_else(|| p.display().to_string())
 }
 
+/// Roll guesses [rad] tried, in this order, when the warm-started roll iteration fails.
+const RETRY_ROLLS: [f64; 15] = [
+    0.0, 1e-3, -1e-3, 3e-3, -3e-3, 1e-2, -1e-2, 2e-2, -2e-2, 0.3e-3, -0.3e-3, 2e-3, -2e-3, 5e-3,
+    -5e-3,
+];
+
 /// Solves every position of `grid` (loads `[load, load]`, 0 = rigid only); results in
 /// increasing `y`.
 ///
@@ -345,9 +351,14 @@ pub fn compute(
     let loads = [load, load];
     let solve = |i: usize, guess: f64, work: &mut ContactWork<1024, 1024>| {
         let y = grid.at(i);
-        geo.solve(y, loads, guess, work)
-            .or_else(|_| geo.solve(y, loads, 0.0, work))
-            .map_err(|e| anyhow!("contact geometry at y = {} mm: {e}", num(clean(y * 1e3), 6)))
+        let mut r = geo.solve(y, loads, guess, work);
+        for g in RETRY_ROLLS {
+            if r.is_ok() {
+                break;
+            }
+            r = geo.solve(y, loads, g, work);
+        }
+        r.map_err(|e| anyhow!("contact geometry at y = {} mm: {e}", num(clean(y * 1e3), 6)))
     };
     let first = solve(i0, 0.0, &mut work)?;
     let roll0 = first.roll;
