@@ -217,7 +217,10 @@ fn bad_incl(s: &str) -> anyhow::Error {
     anyhow!("--inclination: expected 1:40, 1:20, none, 1:N or an angle in radians, found '{s}'")
 }
 
-/// Parses `FROM:TO:STEP` (mm) into a lateral grid in metres.
+/// Largest number of positions of a `FROM:TO:STEP` grid (keeps the output and memory bounded).
+pub const MAX_GRID_POSITIONS: usize = 100_001;
+
+/// Parses `FROM:TO:STEP` (mm) into a lateral grid in metres (at most [`MAX_GRID_POSITIONS`]).
 pub fn parse_grid(s: &str, what: &str) -> Result<LateralGrid> {
     let parts: Vec<&str> = s.split(':').collect();
     let nums: Option<Vec<f64>> = parts
@@ -236,8 +239,12 @@ pub fn parse_grid(s: &str, what: &str) -> Result<LateralGrid> {
         to: to * 1e-3,
         step: step * 1e-3,
     };
-    grid.len()
+    let n = grid
+        .len()
         .map_err(|e| anyhow!("{what}: invalid grid '{s}': {e}"))?;
+    if n > MAX_GRID_POSITIONS {
+        bail!("{what}: '{s}' has {n} positions, at most {MAX_GRID_POSITIONS} are allowed");
+    }
     Ok(grid)
 }
 
