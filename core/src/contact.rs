@@ -64,6 +64,15 @@ const CANDIDATE_SLACK: f64 = 50e-6;
 /// have a gap sensitivity `|dg/dφ|` above 5 m/rad, which needs rail slopes above ~10 under the
 /// wheel within 50 µm of contact (a near-vertical flank) — not a contact a wheel reaches.
 const ROLL_RESCAN: f64 = 1e-5;
+/// The roll iteration stops when the two wheels' minimum gaps agree within this [m]
+/// (0.01 nm: a roll error below 1e-11 rad).
+const ROLL_GAP_TOL: f64 = 1e-14;
+/// After a rescan the fresh candidates must agree within this [m] (1 nm) for the pose to be
+/// accepted; measured profiles refine to slightly different points from a new start.
+const ROLL_ACCEPT: f64 = 1e-9;
+/// Residual accepted from the full-scan fallback [m] (0.1 µm), limited by the sub-grid
+/// refinement of minima on rough measured profiles.
+const FALLBACK_ACCEPT: f64 = 1e-7;
 /// Minimum number of fine Winkler samples per interpenetration region.
 const MIN_FINE_SAMPLES: usize = 32;
 
@@ -813,27 +822,71 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
                 _ => Err(ContactError::NoConvergence),
             }
         };
-        // d f / d φ ≈ 2 D for a rigid wheelset.
+        // f is increasing in φ (raising the left wheel opens its gap and closes the right one's):
+        // df/dφ ≈ 2D. Bracket the root walking from the guess, then Illinois (regula falsi with
+        // the stale end halved), which converges superlinearly and never leaves the bracket.
         let slope0 = 2.0 * self.wheelset.running_circle_half_spacing();
-        let (mut x0, mut f0) = (roll, f(roll)?);
-        if math::abs(f0) < 1e-14 {
+        let (x0, f0) = (roll, f(roll)?);
+        if math::abs(f0) < ROLL_GAP_TOL {
             return Ok(x0);
         }
-        let mut x1 = x0 - f0 / slope0;
-        for _ in 0..40 {
-            let f1 = f(x1)?;
-            if math::abs(f1) < 1e-14 || math::abs(x1 - x0) < 1e-16 {
-                return Ok(x1);
+        let dir = if f0 > 0.0 { -1.0 } else { 1.0 };
+        let mut step = 1.5 * math::abs(f0) / slope0 + 1e-9;
+        let (mut a, mut fa) = (x0, f0);
+        let (mut b, mut fb) = (x0 + dir * step, f(x0 + dir * step)?);
+        let mut tries = 0;
+        while (fb > 0.0) == (fa > 0.0) && fb != 0.0 {
+            a = b;
+            fa = fb;
+            step *= 2.0;
+            b = a + dir * step;
+            fb = f(b)?;
+            tries += 1;
+            if tries > 40 || math::abs(b) > 0.2 {
+                return Err(ContactError::NoConvergence);
             }
-            let denom = f1 - f0;
-            let next = if denom != 0.0 {
-                x1 - f1 * (x1 - x0) / denom
+        }
+        let mut side = 0i8;
+        for _ in 0..200 {
+            if math::abs(fb) < ROLL_GAP_TOL {
+                return Ok(b);
+            }
+            if math::abs(b - a) < 1e-15 {
+                // The bracket closed on a step of f (a refinement that switched branches):
+                // accept only if the residual is negligible, else let the caller fall back.
+                let (x, fx) = if math::abs(fa) < math::abs(fb) {
+                    (a, fa)
+                } else {
+                    (b, fb)
+                };
+                return if math::abs(fx) < ROLL_ACCEPT {
+                    Ok(x)
+                } else {
+                    Err(ContactError::NoConvergence)
+                };
+            }
+            let c = (a * fb - b * fa) / (fb - fa);
+            let c = if c.is_finite() && (c - a) * (c - b) < 0.0 {
+                c
             } else {
-                x1 - f1 / slope0
+                0.5 * (a + b)
             };
-            x0 = x1;
-            f0 = f1;
-            x1 = next;
+            let fc = f(c)?;
+            if (fc > 0.0) == (fb > 0.0) {
+                // c replaces b; a is kept: halve fa if it was kept last time too.
+                b = c;
+                fb = fc;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            } else {
+                a = b;
+                fa = fb;
+                b = c;
+                fb = fc;
+                side = 1;
+            }
         }
         Err(ContactError::NoConvergence)
     }
@@ -872,12 +925,16 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         let mut lifted = cands.iter().any(|c| c.is_empty());
         let mut converged = lifted;
         let mut rescans = 0u32;
+        let mut last_residual = f64::INFINITY;
         for _round in 0..6 {
             if lifted {
                 break;
             }
             let scanned_at = roll;
-            roll = self.solve_roll(y, roll, &mut cands)?;
+            roll = match self.solve_roll(y, roll, &mut cands) {
+                Ok(r) => r,
+                Err(_) => break,
+            };
             if math::abs(roll - scanned_at) < ROLL_RESCAN {
                 // The refined candidates already hold their gaps at the new roll.
                 cands
@@ -900,13 +957,88 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
                 (Some(b), Some(a)) => math::abs(b - a) < 1e-9,
                 _ => false,
             });
-            if math::abs(mins[0] - mins[1]) < 1e-12 || same {
+            if math::abs(mins[0] - mins[1]) < 1e-12
+                || (same && math::abs(mins[0] - mins[1]) < ROLL_ACCEPT)
+            {
                 converged = true;
                 break;
             }
+            last_residual = math::abs(mins[0] - mins[1]);
+        }
+        if !converged && last_residual < ROLL_ACCEPT {
+            converged = true;
         }
         if !converged {
-            return Err(ContactError::NoConvergence);
+            // Robust fallback: the candidate sets changed from scan to scan (shallow minima of a
+            // measured profile appearing and vanishing with the roll). Solve
+            // F(φ) = min g_L(φ) − min g_R(φ) with every evaluation a full scan (F is continuous
+            // and increasing), by bracketing and Illinois.
+            let f = |phi: f64, cands: &mut [Cands; 2], work: &mut ContactWork<C, F>| {
+                scan_both(phi, cands, work);
+                match (cands[0].first(), cands[1].first()) {
+                    (Some(l), Some(r)) => Ok(l.gap - r.gap),
+                    _ => Err(ContactError::NoConvergence),
+                }
+            };
+            let slope0 = 2.0 * self.wheelset.running_circle_half_spacing();
+            let (mut a, mut fa) = (roll_guess, f(roll_guess, &mut cands, work)?);
+            let dir = if fa > 0.0 { -1.0 } else { 1.0 };
+            let mut step = 1.5 * math::abs(fa) / slope0 + 1e-9;
+            let mut b = a + dir * step;
+            let mut fb = f(b, &mut cands, work)?;
+            let mut tries = 0;
+            while (fb > 0.0) == (fa > 0.0) && fb != 0.0 {
+                a = b;
+                fa = fb;
+                step *= 2.0;
+                b = a + dir * step;
+                fb = f(b, &mut cands, work)?;
+                tries += 1;
+                if tries > 40 || math::abs(b) > 0.2 {
+                    return Err(ContactError::NoConvergence);
+                }
+            }
+            let mut kept = 0i8;
+            for _ in 0..100 {
+                if math::abs(fb) < ROLL_ACCEPT || math::abs(b - a) < 1e-14 {
+                    break;
+                }
+                let c = (a * fb - b * fa) / (fb - fa);
+                let c = if c.is_finite() && (c - a) * (c - b) < 0.0 {
+                    c
+                } else {
+                    0.5 * (a + b)
+                };
+                let fc = f(c, &mut cands, work)?;
+                rescans += 1;
+                if (fc > 0.0) == (fb > 0.0) {
+                    b = c;
+                    fb = fc;
+                    if kept == -1 {
+                        fa *= 0.5;
+                    }
+                    kept = -1;
+                } else {
+                    a = b;
+                    fa = fb;
+                    b = c;
+                    fb = fc;
+                    kept = 1;
+                }
+            }
+            // The candidates must belong to the returned roll.
+            roll = b;
+            scan_both(roll, &mut cands, work);
+            lifted = cands.iter().any(|c| c.is_empty());
+            let mins = [
+                cands[0].first().map_or(f64::INFINITY, |c| c.gap),
+                cands[1].first().map_or(f64::INFINITY, |c| c.gap),
+            ];
+            // F is continuous (a minimum over s of a function continuous in (s, φ)), up to the
+            // accuracy of the sub-grid refinement on rough measured profiles.
+            if !lifted && math::abs(mins[0] - mins[1]) > FALLBACK_ACCEPT {
+                return Err(ContactError::NoConvergence);
+            }
         }
         let mins = [
             cands[0].first().map_or(f64::INFINITY, |c| c.gap),

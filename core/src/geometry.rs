@@ -68,8 +68,8 @@ pub fn sweep<const N: usize, const C: usize, const F: usize>(
     mut row: impl FnMut(usize, &WheelsetContact),
 ) -> Result<usize, (usize, ContactError)> {
     let n = grid.len().map_err(|e| (0, e))?;
-    // Start at the position nearest the centre (roll ≈ 0 there) and sweep outward both ways,
-    // so each warm start is close; results are still reported in increasing y.
+    // Left to right, each roll iteration warm-started from the previous position (the solver
+    // falls back to a bracketing full-scan iteration when a warm start does not converge).
     let mut roll = 0.0;
     for i in 0..n {
         let y = grid.at(i);

@@ -284,3 +284,67 @@ fn unloaded_wheel_has_no_patch_and_bad_input_is_an_error() {
     let c = g.solve(0.2, [10e3, 10e3], 0.0, &mut w).unwrap();
     assert!(c.wheel(Side::Left).is_lifted() || c.wheel(Side::Right).is_lifted());
 }
+
+/// Measured (MiniProf) wheels on measured and standard rails: every position of the default grid
+/// converges, swept left to right, right to left, and solved cold from roll 0.
+#[test]
+fn measured_profiles_converge_everywhere() {
+    use wearcore_cli::setup;
+    let pairs = [
+        (
+            "profiles/measured/whl_left_iter795.whl",
+            "profiles/measured/rail_left_iter795.ban",
+        ),
+        (
+            "profiles/measured/left-wheel-v1-pre-dry.whl",
+            "profiles/standard/MBench_UIC60_v3.prr",
+        ),
+        (
+            "profiles/measured/Car7216_0001r.whl",
+            "profiles/standard/MBench_UIC60_v3.prr",
+        ),
+        (
+            "profiles/standard/MBench_S1002_v3.prw",
+            "profiles/measured/rail_left_iter795.ban",
+        ),
+    ];
+    let opts = setup::LoadOptions::default();
+    for (wf, rf) in pairs {
+        let lw = setup::load_profile(&wearcore_tests::reference(wf), None, &opts).unwrap();
+        let lr = setup::load_profile(&wearcore_tests::reference(rf), None, &opts).unwrap();
+        let mr = MountedRail::new(&lr.profile, 0.0, 0.014).unwrap();
+        let track = TrackGeometry {
+            rail_inclination: 0.0,
+            ..Default::default()
+        };
+        let g = ContactGeometry::new(
+            [&lw.profile, &lw.profile],
+            [&mr, &mr],
+            WheelsetGeometry::default(),
+            &track,
+            DetectionParams::default(),
+        )
+        .unwrap();
+        let mut w = work();
+        let grid = LateralGrid::default();
+        let n = grid.len().unwrap();
+        let mut roll = 0.0;
+        for i in (0..n).rev() {
+            let c = g.solve(grid.at(i), [10e3, 10e3], roll, &mut w);
+            let c = c.unwrap_or_else(|e| panic!("{wf} on {rf}, y = {}: {e}", grid.at(i)));
+            roll = c.roll;
+        }
+        for i in 0..n {
+            let c = g.solve(grid.at(i), [10e3, 10e3], 0.0, &mut w);
+            let c = c.unwrap_or_else(|e| panic!("{wf} on {rf}, cold y = {}: {e}", grid.at(i)));
+            // Both wheels touch: the main rigid gaps are zero.
+            for side in Side::BOTH {
+                let p = c.wheel(side).main_rigid().unwrap();
+                assert!(p.penetration < 1e-7, "{p:?}");
+            }
+        }
+        let count = geometry::sweep(&g, &grid, [10e3, 10e3], &mut w, |_, _| {})
+            .unwrap_or_else(|(i, e)| panic!("{wf} on {rf}, sweep y = {}: {e}", grid.at(i)));
+        assert_eq!(count, n);
+    }
+}

@@ -8,7 +8,7 @@ use serde::Serialize;
 use wearcore::contact::{
     ContactGeometry, ContactPoint, ContactWork, DetectionParams, WheelContacts, WheelsetContact,
 };
-use wearcore::geometry::LateralGrid;
+use wearcore::geometry::{self, LateralGrid};
 use wearcore::wheelset::Side;
 
 use super::{clean, emit, num, to_json, OutputArgs, TrackArgs};
@@ -322,21 +322,8 @@ fn file_name(p: &std::path::Path) -> String {
         .unwrap_or_else(|| p.display().to_string())
 }
 
-/// Roll guesses [rad] tried, in this order, when the warm-started roll iteration fails.
-const RETRY_ROLLS: [f64; 15] = [
-    0.0, 1e-3, -1e-3, 3e-3, -3e-3, 1e-2, -1e-2, 2e-2, -2e-2, 0.3e-3, -0.3e-3, 2e-3, -2e-3, 5e-3,
-    -5e-3,
-];
-
-/// Solves every position of `grid` (loads `[load, load]`, 0 = rigid only); results in
-/// increasing `y`.
-///
-/// Like [`wearcore::geometry::sweep`] (same solver, warm-started roll), but the sweep starts at the
-/// position nearest `y = 0` and walks outward in both directions (so each warm start comes from
-/// the tread side of a flange-contact transition), and a position whose warm-started roll
-/// iteration does not converge is retried from roll 0 (cold start). Needed because the core's
-/// warm start fails at some flange-contact transitions (e.g. the Manchester pair at
-/// y = −6.2 mm coming from −6.3 mm); see docs/cli.md.
+/// Solves every position of `grid` (loads `[load, load]`, 0 = rigid only) with
+/// [`wearcore::geometry::sweep`]; results in increasing `y`.
 pub fn compute(
     geo: &ContactGeometry<'_, { setup::CAPACITY }>,
     grid: &LateralGrid,
@@ -344,38 +331,17 @@ pub fn compute(
 ) -> Result<Vec<WheelsetContact>> {
     let n = grid.len().map_err(|e| anyhow!("--y: {e}"))?;
     let mut work = Box::new(ContactWork::<1024, 1024>::new());
-    let mut out: Vec<Option<WheelsetContact>> = vec![None; n];
-    let i0 = (0..n)
-        .min_by(|&a, &b| grid.at(a).abs().total_cmp(&grid.at(b).abs()))
-        .unwrap_or(0);
-    let loads = [load, load];
-    let solve = |i: usize, guess: f64, work: &mut ContactWork<1024, 1024>| {
-        let y = grid.at(i);
-        let mut r = geo.solve(y, loads, guess, work);
-        for g in RETRY_ROLLS {
-            if r.is_ok() {
-                break;
-            }
-            r = geo.solve(y, loads, g, work);
-        }
-        r.map_err(|e| anyhow!("contact geometry at y = {} mm: {e}", num(clean(y * 1e3), 6)))
-    };
-    let first = solve(i0, 0.0, &mut work)?;
-    let roll0 = first.roll;
-    out[i0] = Some(first);
-    let mut roll = roll0;
-    for (i, slot) in out.iter_mut().enumerate().skip(i0 + 1) {
-        let c = solve(i, roll, &mut work)?;
-        roll = c.roll;
-        *slot = Some(c);
-    }
-    roll = roll0;
-    for (i, slot) in out.iter_mut().enumerate().take(i0).rev() {
-        let c = solve(i, roll, &mut work)?;
-        roll = c.roll;
-        *slot = Some(c);
-    }
-    Ok(out.into_iter().flatten().collect())
+    let mut out = Vec::with_capacity(n);
+    geometry::sweep(geo, grid, [load, load], &mut work, |_, c| {
+        out.push(c.clone())
+    })
+    .map_err(|(i, e)| {
+        anyhow!(
+            "contact geometry at y = {} mm: {e}",
+            num(clean(grid.at(i) * 1e3), 6)
+        )
+    })?;
+    Ok(out)
 }
 
 /// `Δr(y) = r_left − r_right` [m] of the main rigid contacts on `grid` (as
