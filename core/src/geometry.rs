@@ -68,13 +68,20 @@ pub fn sweep<const N: usize, const C: usize, const F: usize>(
     mut row: impl FnMut(usize, &WheelsetContact),
 ) -> Result<usize, (usize, ContactError)> {
     let n = grid.len().map_err(|e| (0, e))?;
-    // Left to right, each roll iteration warm-started from the previous position (the solver
-    // falls back to a bracketing full-scan iteration when a warm start does not converge).
-    let mut roll = 0.0;
+    // Left to right, each roll iteration warm-started from the linear extrapolation of the two
+    // previous positions' rolls (the solver falls back to a bracketing full-scan iteration when
+    // a warm start does not converge). A good guess lets the solver skip its verification rescan.
+    let (mut prev, mut prev2): (Option<f64>, Option<f64>) = (None, None);
     for i in 0..n {
         let y = grid.at(i);
-        let c = geometry.solve(y, loads, roll, work).map_err(|e| (i, e))?;
-        roll = c.roll;
+        let guess = match (prev, prev2) {
+            (Some(a), Some(b)) => 2.0 * a - b,
+            (Some(a), None) => a,
+            _ => 0.0,
+        };
+        let c = geometry.solve(y, loads, guess, work).map_err(|e| (i, e))?;
+        prev2 = prev;
+        prev = Some(c.roll);
         row(i, &c);
     }
     Ok(n)
