@@ -311,7 +311,8 @@ pub fn run(a: &GeometryArgs) -> Result<()> {
             .collect();
         let title = format!("{} on {}", file_name(&a.wheel), file_name(&a.rail));
         let doc = crate::plot::geometry_svg(&title, &data);
-        std::fs::write(svg, doc).map_err(|e| anyhow!("{}: cannot write: {e}", svg.display()))?;
+        crate::formats::write_text(svg, &doc)
+            .map_err(|e| anyhow!("{}: cannot write: {e}", svg.display()))?;
     }
     Ok(())
 }

@@ -65,9 +65,8 @@ pub fn run(cli: Cli) -> Result<()> {
 /// Writes `text` to `out` (a file) or to stdout. A closed stdout pipe is not an error.
 pub fn emit(out: Option<&Path>, text: &str) -> Result<()> {
     match out {
-        Some(p) => {
-            std::fs::write(p, text).with_context(|| format!("{}: cannot write", p.display()))
-        }
+        Some(p) => crate::formats::write_text(p, text)
+            .with_context(|| format!("{}: cannot write", p.display())),
         None => {
             let mut so = std::io::stdout().lock();
             match so.write_all(text.as_bytes()).and_then(|_| so.flush()) {

@@ -444,7 +444,16 @@ pub fn write_plain(
     for p in points {
         s.push_str(&format!("{} {}\n", p[0], p[1]));
     }
-    std::fs::write(path, s).map_err(|e| FormatError::io(path, e))
+    write_text(path, &s).map_err(|e| FormatError::io(path, e))
+}
+
+/// Writes `text` to `path`, creating missing parent directories first (output paths such as
+/// `out/run/profile.prw` work on a fresh checkout).
+pub fn write_text(path: &Path, text: &str) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(path, text)
 }
 
 /// Writes a SIMPACK `.prw` (wheel) or `.prr` (rail) file that [`read_profile`] reads back to
@@ -458,7 +467,7 @@ pub fn write_simpack(
 ) -> Result<(), FormatError> {
     check_points(path, points)?;
     let text = simpack::write(kind, points, comment);
-    std::fs::write(path, text).map_err(|e| FormatError::io(path, e))
+    write_text(path, &text).map_err(|e| FormatError::io(path, e))
 }
 
 /// Reverses `points` if they run toward decreasing `y` overall (first `y` > last `y`).
