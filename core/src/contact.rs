@@ -219,6 +219,76 @@ fn refine_extremum<const N: usize>(p: &Profile<N>, i: usize, max: bool) -> (f64,
     }
 }
 
+/// Root of a continuous increasing function `f` near `x0` (`slope`: an estimate of `f'`):
+/// bracket by doubling steps from `x0` toward the root, then Illinois (regula falsi with the
+/// stale end's value halved), which converges superlinearly and never leaves the bracket.
+/// Returns `(x, f(x))` once `|f(x)| < tol` or the bracket is narrower than 1e-15; fails if no
+/// bracket is found within |x| ≤ 0.2 or the iteration does not end.
+fn increasing_root(
+    mut f: impl FnMut(f64) -> Result<f64, ContactError>,
+    x0: f64,
+    slope: f64,
+    tol: f64,
+) -> Result<(f64, f64), ContactError> {
+    let f0 = f(x0)?;
+    if math::abs(f0) < tol {
+        return Ok((x0, f0));
+    }
+    let dir = if f0 > 0.0 { -1.0 } else { 1.0 };
+    let mut step = 1.5 * math::abs(f0) / slope + 1e-9;
+    let (mut a, mut fa) = (x0, f0);
+    let mut b = x0 + dir * step;
+    let mut fb = f(b)?;
+    let mut tries = 0;
+    while (fb > 0.0) == (fa > 0.0) && fb != 0.0 {
+        a = b;
+        fa = fb;
+        step *= 2.0;
+        b = a + dir * step;
+        fb = f(b)?;
+        tries += 1;
+        if tries > 40 || math::abs(b) > 0.2 {
+            return Err(ContactError::NoConvergence);
+        }
+    }
+    let mut kept_a = false;
+    for _ in 0..200 {
+        if math::abs(fb) < tol {
+            return Ok((b, fb));
+        }
+        if math::abs(b - a) < 1e-15 {
+            return Ok(if math::abs(fa) < math::abs(fb) {
+                (a, fa)
+            } else {
+                (b, fb)
+            });
+        }
+        let c = (a * fb - b * fa) / (fb - fa);
+        let c = if c.is_finite() && (c - a) * (c - b) < 0.0 {
+            c
+        } else {
+            0.5 * (a + b)
+        };
+        let fc = f(c)?;
+        if (fc > 0.0) == (fb > 0.0) {
+            // c replaces b and a is kept: halve fa if a was kept last time too (Illinois).
+            b = c;
+            fb = fc;
+            if kept_a {
+                fa *= 0.5;
+            }
+            kept_a = true;
+        } else {
+            a = b;
+            fa = fb;
+            b = c;
+            fb = fc;
+            kept_a = false;
+        }
+    }
+    Err(ContactError::NoConvergence)
+}
+
 /// Tunable parameters of contact detection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectionParams {
@@ -814,7 +884,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
     /// Roll that equalises the two wheels' minimum gaps for fixed candidate sets (secant).
     fn solve_roll(&self, y: f64, roll: f64, cands: &mut [Cands; 2]) -> Result<f64, ContactError> {
         let [cl, cr] = cands;
-        let mut f = |phi: f64| -> Result<f64, ContactError> {
+        let f = |phi: f64| -> Result<f64, ContactError> {
             let l = self.min_gap(Side::Left, &self.side_pose(Side::Left, y, phi, 0.0), cl);
             let r = self.min_gap(Side::Right, &self.side_pose(Side::Right, y, phi, 0.0), cr);
             match (l, r) {
@@ -823,72 +893,16 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             }
         };
         // f is increasing in φ (raising the left wheel opens its gap and closes the right one's):
-        // df/dφ ≈ 2D. Bracket the root walking from the guess, then Illinois (regula falsi with
-        // the stale end halved), which converges superlinearly and never leaves the bracket.
+        // df/dφ ≈ 2D.
         let slope0 = 2.0 * self.wheelset.running_circle_half_spacing();
-        let (x0, f0) = (roll, f(roll)?);
-        if math::abs(f0) < ROLL_GAP_TOL {
-            return Ok(x0);
+        let (x, fx) = increasing_root(f, roll, slope0, ROLL_GAP_TOL)?;
+        // A bracket that closed on a step of f (a refinement that switched branches) is accepted
+        // only with a negligible residual; otherwise the caller falls back to full scans.
+        if math::abs(fx) < ROLL_ACCEPT {
+            Ok(x)
+        } else {
+            Err(ContactError::NoConvergence)
         }
-        let dir = if f0 > 0.0 { -1.0 } else { 1.0 };
-        let mut step = 1.5 * math::abs(f0) / slope0 + 1e-9;
-        let (mut a, mut fa) = (x0, f0);
-        let (mut b, mut fb) = (x0 + dir * step, f(x0 + dir * step)?);
-        let mut tries = 0;
-        while (fb > 0.0) == (fa > 0.0) && fb != 0.0 {
-            a = b;
-            fa = fb;
-            step *= 2.0;
-            b = a + dir * step;
-            fb = f(b)?;
-            tries += 1;
-            if tries > 40 || math::abs(b) > 0.2 {
-                return Err(ContactError::NoConvergence);
-            }
-        }
-        let mut side = 0i8;
-        for _ in 0..200 {
-            if math::abs(fb) < ROLL_GAP_TOL {
-                return Ok(b);
-            }
-            if math::abs(b - a) < 1e-15 {
-                // The bracket closed on a step of f (a refinement that switched branches):
-                // accept only if the residual is negligible, else let the caller fall back.
-                let (x, fx) = if math::abs(fa) < math::abs(fb) {
-                    (a, fa)
-                } else {
-                    (b, fb)
-                };
-                return if math::abs(fx) < ROLL_ACCEPT {
-                    Ok(x)
-                } else {
-                    Err(ContactError::NoConvergence)
-                };
-            }
-            let c = (a * fb - b * fa) / (fb - fa);
-            let c = if c.is_finite() && (c - a) * (c - b) < 0.0 {
-                c
-            } else {
-                0.5 * (a + b)
-            };
-            let fc = f(c)?;
-            if (fc > 0.0) == (fb > 0.0) {
-                // c replaces b; a is kept: halve fa if it was kept last time too.
-                b = c;
-                fb = fc;
-                if side == -1 {
-                    fa *= 0.5;
-                }
-                side = -1;
-            } else {
-                a = b;
-                fa = fb;
-                b = c;
-                fb = fc;
-                side = 1;
-            }
-        }
-        Err(ContactError::NoConvergence)
     }
 
     /// Rigid and flexible contact of the wheelset at lateral displacement `y` with normal loads
@@ -973,59 +987,16 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             // measured profile appearing and vanishing with the roll). Solve
             // F(φ) = min g_L(φ) − min g_R(φ) with every evaluation a full scan (F is continuous
             // and increasing), by bracketing and Illinois.
-            let f = |phi: f64, cands: &mut [Cands; 2], work: &mut ContactWork<C, F>| {
-                scan_both(phi, cands, work);
+            let f = |phi: f64| {
+                scan_both(phi, &mut cands, work);
+                rescans += 1;
                 match (cands[0].first(), cands[1].first()) {
                     (Some(l), Some(r)) => Ok(l.gap - r.gap),
                     _ => Err(ContactError::NoConvergence),
                 }
             };
             let slope0 = 2.0 * self.wheelset.running_circle_half_spacing();
-            let (mut a, mut fa) = (roll_guess, f(roll_guess, &mut cands, work)?);
-            let dir = if fa > 0.0 { -1.0 } else { 1.0 };
-            let mut step = 1.5 * math::abs(fa) / slope0 + 1e-9;
-            let mut b = a + dir * step;
-            let mut fb = f(b, &mut cands, work)?;
-            let mut tries = 0;
-            while (fb > 0.0) == (fa > 0.0) && fb != 0.0 {
-                a = b;
-                fa = fb;
-                step *= 2.0;
-                b = a + dir * step;
-                fb = f(b, &mut cands, work)?;
-                tries += 1;
-                if tries > 40 || math::abs(b) > 0.2 {
-                    return Err(ContactError::NoConvergence);
-                }
-            }
-            let mut kept = 0i8;
-            for _ in 0..100 {
-                if math::abs(fb) < ROLL_ACCEPT || math::abs(b - a) < 1e-14 {
-                    break;
-                }
-                let c = (a * fb - b * fa) / (fb - fa);
-                let c = if c.is_finite() && (c - a) * (c - b) < 0.0 {
-                    c
-                } else {
-                    0.5 * (a + b)
-                };
-                let fc = f(c, &mut cands, work)?;
-                rescans += 1;
-                if (fc > 0.0) == (fb > 0.0) {
-                    b = c;
-                    fb = fc;
-                    if kept == -1 {
-                        fa *= 0.5;
-                    }
-                    kept = -1;
-                } else {
-                    a = b;
-                    fa = fb;
-                    b = c;
-                    fb = fc;
-                    kept = 1;
-                }
-            }
+            let (b, _) = increasing_root(f, roll_guess, slope0, ROLL_ACCEPT)?;
             // The candidates must belong to the returned roll.
             roll = b;
             scan_both(roll, &mut cands, work);
@@ -1355,6 +1326,25 @@ mod tests {
     /// calibration) and put the patch at the crown; the patch width must exceed the Hertz
     /// ellipse's 2b (a Winkler layer has no lateral spreading: width = 2b·√2 for a circle
     /// analogue, 2√(δ/B) in general).
+    #[test]
+    fn increasing_root_brackets_and_converges() {
+        // x³ + x − 1 = 0 at x = 0.682327803828019…, from either side.
+        let f = |x: f64| Ok(x * x * x + x - 1.0);
+        for x0 in [-0.15, 0.0, 0.19] {
+            let (x, fx) = increasing_root(f, x0, 1.0, 1e-15).unwrap();
+            assert!(
+                (x - 0.682_327_803_828_019_3).abs() < 1e-12 && fx.abs() < 1e-14,
+                "{x}"
+            );
+        }
+        // A step (discontinuous increasing f): the bracket closes on the jump.
+        let step = |x: f64| Ok(if x < 0.01 { -1.0 } else { 1.0 });
+        let (x, fx) = increasing_root(step, 0.0, 1.0, 1e-12).unwrap();
+        assert!((x - 0.01).abs() < 1e-13 && fx.abs() == 1.0);
+        // No root within |x| <= 0.2.
+        assert!(increasing_root(|_| Ok(1.0), 0.0, 1.0, 1e-12).is_err());
+    }
+
     #[test]
     fn single_hertz_contact_gets_the_hertz_approach() {
         let mut w = [(0.0, 0.0); 601];

@@ -392,6 +392,8 @@ mod tests {
         natural_second_derivatives(&x, &f, &mut m, &mut s).unwrap();
         for t in [-0.5, -0.123, 0.3, 0.6] {
             let v = eval(&x, &f, &m, t).unwrap();
+            let i = interval(&x, t);
+            assert!((value_on(&x, &f, &m, i, t).unwrap() - v.value).abs() < 1e-15);
             assert!((v.value - math::sin(t)).abs() < 1e-6, "{t}");
             assert!((v.slope - math::cos(t)).abs() < 1e-4, "{t}");
             assert!((v.second + math::sin(t)).abs() < 1e-2, "{t}");
