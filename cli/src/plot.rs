@@ -2,6 +2,7 @@
 //! viewer). `geometry --svg` draws two panels over the lateral displacement `y`:
 //! the rolling-radius difference Δr(y) and the contact positions on the left and right wheel
 //! profiles (`y_wheel`, one marker per contact, so two-point contact and contact jumps show).
+//! `contact --svg` draws the adhesion/slip map of each contact patch ([`contact_svg`]).
 
 use std::fmt::Write;
 
@@ -222,6 +223,167 @@ pub fn geometry_svg(title: &str, data: &[GeometryPoint]) -> String {
             r##"<circle cx="{lx}" cy="{:.1}" r="4" fill="{color}"/><text x="{}" y="{:.1}">{name}</text>"##,
             ly - 4.0,
             lx + 8.0,
+            ly
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// A run of FASTSIM cells of one strip in the same state (adhesion or slip), patch frame, mm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellRun {
+    /// Rolling-direction start of the run [mm].
+    pub x0_mm: f64,
+    /// Rolling-direction end of the run [mm].
+    pub x1_mm: f64,
+    /// Lateral start of the strip [mm].
+    pub y0_mm: f64,
+    /// Lateral end of the strip [mm].
+    pub y1_mm: f64,
+    /// `true` for slip, `false` for adhesion.
+    pub slip: bool,
+}
+
+/// The adhesion/slip map of one contact patch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatchMap {
+    /// Caption of the panel.
+    pub label: String,
+    /// Semi-axis in the rolling direction [mm].
+    pub a_mm: f64,
+    /// Lateral semi-axis [mm].
+    pub b_mm: f64,
+    /// Cell runs (adhesion and slip).
+    pub runs: Vec<CellRun>,
+}
+
+const ADHESION_COLOR: &str = "#9ecae1";
+const SLIP_COLOR: &str = "#fd8d3c";
+
+/// SVG document of adhesion/slip maps, one panel per patch (stacked), each with equal axis
+/// scales: `x` rolling direction to the right (material enters at the right, leading edge),
+/// `y` lateral upward, in mm; cells in adhesion light blue, in slip orange, the Hertz ellipse
+/// outlined.
+pub fn contact_svg(title: &str, patches: &[PatchMap]) -> String {
+    const PW: f64 = 640.0; // drawing width of a panel
+    const PH_MAX: f64 = 360.0; // largest drawing height of a panel
+    const PTOP: f64 = 30.0; // caption space above a panel
+    const PBOT: f64 = 50.0; // tick labels and axis title below a panel
+    let width = LEFT + PW + RIGHT + 10.0;
+    // layout: per panel scale (px per mm) and height
+    let layout: Vec<(f64, f64, f64)> = patches
+        .iter()
+        .map(|p| {
+            let (a, b) = (p.a_mm.max(1e-6) * 1.1, p.b_mm.max(1e-6) * 1.1);
+            let scale = (PW / (2.0 * a)).min(PH_MAX / (2.0 * b));
+            (scale, a, b)
+        })
+        .collect();
+    let height = TOP
+        + layout
+            .iter()
+            .map(|(sc, _, b)| PTOP + 2.0 * b * sc + PBOT)
+            .sum::<f64>()
+        + 40.0;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif" font-size="12">"##
+    );
+    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#fff"/>"##);
+    let _ = writeln!(
+        s,
+        r##"<text x="{:.1}" y="22" text-anchor="middle" font-size="14">{}</text>"##,
+        width / 2.0,
+        esc(title)
+    );
+    let mut y_off = TOP;
+    for (p, &(sc, ax, bx)) in patches.iter().zip(layout.iter()) {
+        let top = y_off + PTOP;
+        let h = 2.0 * bx * sc;
+        let w = 2.0 * ax * sc;
+        let x_left = LEFT + 0.5 * (PW - w);
+        let px = |x: f64| x_left + (x + ax) * sc;
+        let py = |y: f64| top + (bx - y) * sc;
+        let _ = writeln!(
+            s,
+            r##"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+            LEFT + PW / 2.0,
+            top - 10.0,
+            esc(&p.label)
+        );
+        let _ = writeln!(
+            s,
+            r##"<rect x="{x_left:.2}" y="{top:.2}" width="{w:.2}" height="{h:.2}" fill="none" stroke="#000"/>"##
+        );
+        for t in ticks(-ax, ax) {
+            let q = px(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{q:.2}" y1="{top:.2}" x2="{q:.2}" y2="{:.2}" stroke="#eee"/><text x="{q:.2}" y="{:.2}" text-anchor="middle">{}</text>"##,
+                top + h,
+                top + h + 16.0,
+                fmt_tick(t)
+            );
+        }
+        for t in ticks(-bx, bx) {
+            let q = py(t);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{x_left:.2}" y1="{q:.2}" x2="{:.2}" y2="{q:.2}" stroke="#eee"/><text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"##,
+                x_left + w,
+                x_left - 5.0,
+                q + 4.0,
+                fmt_tick(t)
+            );
+        }
+        for r in &p.runs {
+            let color = if r.slip { SLIP_COLOR } else { ADHESION_COLOR };
+            let _ = writeln!(
+                s,
+                r##"<rect x="{:.3}" y="{:.3}" width="{:.3}" height="{:.3}" fill="{color}" stroke="none"/>"##,
+                px(r.x0_mm),
+                py(r.y1_mm),
+                (r.x1_mm - r.x0_mm) * sc,
+                (r.y1_mm - r.y0_mm) * sc
+            );
+        }
+        let _ = writeln!(
+            s,
+            r##"<ellipse cx="{:.2}" cy="{:.2}" rx="{:.2}" ry="{:.2}" fill="none" stroke="#000" stroke-width="1.2"/>"##,
+            px(0.0),
+            py(0.0),
+            p.a_mm * sc,
+            p.b_mm * sc
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="{:.2}" y="{:.2}" text-anchor="middle">x, rolling direction [mm] (leading edge right)</text>"##,
+            LEFT + PW / 2.0,
+            top + h + 34.0
+        );
+        let _ = writeln!(
+            s,
+            r##"<text x="{:.2}" y="{:.2}" text-anchor="middle" transform="rotate(-90 {:.2} {:.2})">y, lateral [mm]</text>"##,
+            x_left - 40.0,
+            top + h / 2.0,
+            x_left - 40.0,
+            top + h / 2.0
+        );
+        y_off += PTOP + h + PBOT;
+    }
+    let ly = y_off + 20.0;
+    for (k, (color, name)) in [(ADHESION_COLOR, "adhesion"), (SLIP_COLOR, "slip")]
+        .iter()
+        .enumerate()
+    {
+        let lx = LEFT + 10.0 + 110.0 * k as f64;
+        let _ = writeln!(
+            s,
+            r##"<rect x="{lx}" y="{:.1}" width="12" height="12" fill="{color}"/><text x="{}" y="{:.1}">{name}</text>"##,
+            ly - 11.0,
+            lx + 16.0,
             ly
         );
     }

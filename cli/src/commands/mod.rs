@@ -3,6 +3,7 @@
 //! output columns/keys are documented in `docs/cli.md`.
 
 pub mod conicity;
+pub mod contact;
 pub mod geometry;
 pub mod profile;
 
@@ -33,6 +34,8 @@ pub enum Command {
     Geometry(geometry::GeometryArgs),
     /// EN 15302 equivalent conicity from Δr data or from a wheel/rail pair.
     Conicity(conicity::ConicityArgs),
+    /// One contact patch: Hertz, FASTSIM forces and wear, from explicit inputs or profiles.
+    Contact(Box<contact::ContactArgs>),
 }
 
 /// `--kind` values.
@@ -59,6 +62,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Profile(c) => profile::run(c),
         Command::Geometry(a) => geometry::run(&a),
         Command::Conicity(a) => conicity::run(&a),
+        Command::Contact(a) => contact::run(&a),
     }
 }
 
