@@ -747,6 +747,16 @@ fn run_inner(a: &ContactArgs) -> Result<()> {
             profile_text(&out, &c)
         }
     } else {
+        let t = &a.track;
+        if t.rail_canted
+            || t.inclination.is_some()
+            || t.smooth.is_some()
+            || t.gauge != 1435.0
+            || t.flange_back != 1360.0
+            || t.radius != 460.0
+        {
+            eprintln!("warning: the track options (--rail-canted, --inclination, --gauge, --flange-back, --radius, --smooth) only apply to the profile mode and are ignored; use --rolling-radius-mm for the explicit patch");
+        }
         let (hz, n) = explicit_hertz(a, &c.material)?;
         let side: Side = a.side.unwrap_or(SideArg::Left).into();
         let rr = positive(a.rolling_radius_mm, "--rolling-radius-mm")? * 1e-3;
@@ -792,7 +802,13 @@ pub fn sig(v: f64, n: usize) -> String {
     }
     let e = v.abs().log10().floor() as i32;
     if !(-4..=9).contains(&e) {
-        return format!("{:.*e}", n.saturating_sub(1), v);
+        let t = format!("{:.*e}", n.saturating_sub(1), v);
+        return match t.split_once('e') {
+            Some((m, x)) if m.contains('.') => {
+                format!("{}e{x}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => t,
+        };
     }
     let dec = (n as i32 - 1 - e).max(0) as usize;
     super::num(v, dec)
@@ -874,4 +890,39 @@ fn profile_text(o: &ProfileOut, c: &Common) -> String {
         patch_text(p, &mut t);
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Forward Hertz on the inverted curvatures gives back the semi-axes (both orientations,
+    /// circle to a 1 : 30 ellipse), and the grid parser accepts only the supported grids.
+    #[test]
+    fn inversion_round_trip_and_grids() {
+        let m = Material::default();
+        for &(a, b) in &[
+            (8e-3, 4e-3),
+            (4e-3, 8e-3),
+            (5e-3, 5e-3),
+            (6e-3, 0.2e-3),
+            (0.3e-3, 9e-3),
+            (7e-3, 6.999e-3),
+        ] {
+            for n in [1e3, 82e3] {
+                let (ca, cb) = curvatures_for_axes(a, b, n, &m).unwrap();
+                let p = hertz::solve(ca, cb, n, &m, &HertzLimits::NONE).unwrap();
+                assert!(((p.a - a) / a).abs() < 1e-9, "{a} {b}: a {}", p.a);
+                assert!(((p.b - b) / b).abs() < 1e-9, "{a} {b}: b {}", p.b);
+            }
+        }
+        assert_eq!(parse_grid("50x50").unwrap(), (50, 50));
+        assert_eq!(parse_grid("200X200").unwrap(), (200, 200));
+        assert!(parse_grid("7x9").is_err() && parse_grid("50").is_err());
+        assert_eq!(sig(1223.4567, 6), "1223.46");
+        assert_eq!(sig(4.2e-5, 6), "4.2e-5");
+        assert_eq!(sig(-2.0e-7, 3), "-2e-7");
+        assert_eq!(sig(1.5e-12, 6), "1.5e-12");
+        assert_eq!(sig(0.000123456789, 4), "0.0001235");
+    }
 }
