@@ -787,7 +787,8 @@ fn run_inner(a: &ContactArgs) -> Result<()> {
     emit(a.output.out.as_deref(), &text)?;
     if let Some(svg) = &a.svg {
         let doc = crate::plot::contact_svg("contact patch: adhesion / slip", &maps);
-        std::fs::write(svg, doc).with_context(|| format!("{}: cannot write", svg.display()))?;
+        crate::formats::write_text(svg, &doc)
+            .with_context(|| format!("{}: cannot write", svg.display()))?;
     }
     Ok(())
 }
@@ -816,12 +817,15 @@ pub fn sig(v: f64, n: usize) -> String {
 
 fn header(c: &Common, mode: &str) -> String {
     format!(
-        "# contact: {mode}; G {} MPa, nu {}, mu {}, V {} m/s, {:?} bound, grid {}x{}, hardness {} GPa, k {:?}\n",
+        "# contact: {mode}; G {} MPa, nu {}, mu {}, V {} m/s, {} bound, grid {}x{}, hardness {} GPa, k {:?}\n",
         sig(c.material.shear_modulus * 1e-6, 6),
         c.material.poisson,
         c.mu,
         c.speed,
-        c.bound,
+        match c.bound {
+            wearcore::fastsim::Bound::Elliptic => "elliptic",
+            wearcore::fastsim::Bound::Parabolic => "parabolic",
+        },
         c.grid.0,
         c.grid.1,
         sig(c.wear.hardness * 1e-9, 6),

@@ -15,7 +15,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::formats::ProfileKind;
 
-/// wearcore command-line tool: profile files, wheel–rail contact geometry, equivalent conicity.
+/// wearcore command-line tool: profile files, wheel–rail contact geometry, equivalent conicity,
+/// contact-patch mechanics and wear.
 #[derive(Debug, Parser)]
 #[command(name = "wearcore-cli", version, about)]
 pub struct Cli {
