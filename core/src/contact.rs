@@ -547,17 +547,17 @@ impl<'p, const N: usize> Cursor<'p, N> {
         }
         let last = y.len().saturating_sub(2);
         let i = self.i.min(last);
-        // Fast paths: same interval or the next one (the common case of a monotone sweep).
-        if let Some(w) = y.get(i..i + 3) {
-            if w[0] <= t {
-                if t < w[1] {
-                    self.i = i;
-                    return true;
-                }
-                if t < w[2] {
-                    self.i = i + 1;
-                    return true;
-                }
+        // Fast path: walk forward a few knots from the last interval (the common case of a
+        // monotone sweep); otherwise the profile's bucket index.
+        if y.get(i).is_some_and(|&v| v <= t) {
+            let stop = (i + 8).min(last);
+            let mut k = i;
+            while k < stop && y.get(k + 1).is_some_and(|&v| v <= t) {
+                k += 1;
+            }
+            if k < stop || y.get(k + 1).is_none_or(|&v| v > t) {
+                self.i = k;
+                return true;
             }
         }
         self.i = self.p.interval(t);
