@@ -127,6 +127,9 @@ impl From<hertz::HertzError> for ContactError {
 #[derive(Clone, Debug)]
 pub struct MountedRail<const N: usize> {
     profile: Profile<N>,
+    /// Power-form coefficients of the spline on each interval `i` in `t = u − y_i`:
+    /// `z = c0 + t (c1 + t (c2 + t c3))` — the gap scan's inner loop (no division, no search).
+    poly: [[f64; 4]; N],
     z_top: f64,
     y_top: f64,
     y_gauge: f64,
@@ -154,8 +157,21 @@ impl<const N: usize> MountedRail<N> {
         let y_gauge = profile
             .crossing(z_top - gauge_depth, y_top, profile.y_min())
             .ok_or(ContactError::NoGaugePoint)?;
+        let mut poly = [[0.0; 4]; N];
+        let (ys, zs, ms) = (profile.y(), profile.z(), profile.second_derivatives());
+        for (i, c) in poly.iter_mut().enumerate().take(ys.len().saturating_sub(1)) {
+            let h = ys[i + 1] - ys[i];
+            let (z0, z1, m0, m1) = (zs[i], zs[i + 1], ms[i], ms[i + 1]);
+            *c = [
+                z0,
+                (z1 - z0) / h - h * (2.0 * m0 + m1) / 6.0,
+                0.5 * m0,
+                (m1 - m0) / (6.0 * h),
+            ];
+        }
         Ok(Self {
             profile,
+            poly,
             z_top,
             y_top,
             y_gauge,
@@ -702,20 +718,42 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         if hi <= lo {
             return;
         }
-        let mut rc = Cursor::new(&rail.profile);
         let r0 = self.wheelset.nominal_radius;
         let dhalf = self.wheelset.running_circle_half_spacing();
         let (sp, cp) = (pose.sin_phi, pose.cos_phi);
         let off = pose.y - 0.5 * self.gauge + rail.y_gauge;
         let base = pose.h + r0 + rail.z_top;
+        let ry = rail.profile.y();
+        let nr = ry.len();
+        let (umin, umax) = (rail.profile.y_min(), rail.profile.y_max());
+        let mut j = usize::MAX; // rail interval of the last point
         let mut n = 0;
-        let mut push = |s: f64, zwheel: f64, rc: &mut Cursor<'_, N>| {
+        let mut push = |s: f64, zwheel: f64| {
             let zw = zwheel - r0;
             let x = dhalf + s;
             let u = off + x * cp - zw * sp;
-            if let (Some(zr), Some(ss), Some(gg)) =
-                (rc.value(u), scan.s.get_mut(n), scan.gap.get_mut(n))
-            {
+            if !(u >= umin && u <= umax) || nr < 2 {
+                return;
+            }
+            // u increases along the scan: walk forward over a few rail knots, else (far jumps,
+            // dense knots on steep flanks) locate the interval by the bucket index.
+            if j >= nr - 1 || ry[j] > u {
+                j = rail.profile.interval(u);
+            } else {
+                let mut steps = 0;
+                while j + 2 < nr && ry[j + 1] <= u {
+                    j += 1;
+                    steps += 1;
+                    if steps == 8 {
+                        j = rail.profile.interval(u);
+                        break;
+                    }
+                }
+            }
+            let t = u - ry[j];
+            let c = rail.poly[j];
+            let zr = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+            if let (Some(ss), Some(gg)) = (scan.s.get_mut(n), scan.gap.get_mut(n)) {
                 *ss = s;
                 *gg = base + x * sp + zw * cp - zr;
                 n += 1;
@@ -737,7 +775,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
                 if s > hi {
                     break;
                 }
-                push(s, z, &mut rc);
+                push(s, z);
                 i += stride;
             }
         } else {
@@ -750,7 +788,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             for k in 0..count {
                 let s = lo + step * k as f64;
                 if let Some(zw) = wc.value(s) {
-                    push(s, zw, &mut rc);
+                    push(s, zw);
                 }
             }
         }
