@@ -127,9 +127,11 @@ impl From<hertz::HertzError> for ContactError {
 #[derive(Clone, Debug)]
 pub struct MountedRail<const N: usize> {
     profile: Profile<N>,
-    /// Power-form coefficients of the spline on each interval `i` in `t = u − y_i`:
-    /// `z = c0 + t (c1 + t (c2 + t c3))` — the gap scan's inner loop (no division, no search).
-    poly: [[f64; 4]; N],
+    /// Rail heights on a uniform lateral grid (`N` points over the profile's extent) for the
+    /// coarse gap scan: linear interpolation, no search. Error ≤ h²·max|z''|/8 (≈ 1e-8 m for a
+    /// 4096-point rail with an R13 gauge corner; the candidates are then refined on the spline).
+    scan_z: [f64; N],
+    scan_inv_h: f64,
     z_top: f64,
     y_top: f64,
     y_gauge: f64,
@@ -157,21 +159,24 @@ impl<const N: usize> MountedRail<N> {
         let y_gauge = profile
             .crossing(z_top - gauge_depth, y_top, profile.y_min())
             .ok_or(ContactError::NoGaugePoint)?;
-        let mut poly = [[0.0; 4]; N];
-        let (ys, zs, ms) = (profile.y(), profile.z(), profile.second_derivatives());
-        for (i, c) in poly.iter_mut().enumerate().take(ys.len().saturating_sub(1)) {
-            let h = ys[i + 1] - ys[i];
-            let (z0, z1, m0, m1) = (zs[i], zs[i + 1], ms[i], ms[i + 1]);
-            *c = [
-                z0,
-                (z1 - z0) / h - h * (2.0 * m0 + m1) / 6.0,
-                0.5 * m0,
-                (m1 - m0) / (6.0 * h),
-            ];
+        let mut scan_z = [0.0; N];
+        let (y0, y1) = (profile.y_min(), profile.y_max());
+        let m = N.max(2);
+        let h = (y1 - y0) / (m - 1) as f64;
+        let mut cursor = 0usize;
+        for (k, z) in scan_z.iter_mut().enumerate() {
+            let t = if k + 1 == m { y1 } else { y0 + h * k as f64 };
+            let ys = profile.y();
+            while cursor + 2 < ys.len() && ys[cursor + 1] <= t {
+                cursor += 1;
+            }
+            *z = profile.value_on(cursor, t).unwrap_or(f64::NEG_INFINITY);
         }
+        let scan_inv_h = if h > 0.0 { 1.0 / h } else { 0.0 };
         Ok(Self {
             profile,
-            poly,
+            scan_z,
+            scan_inv_h,
             z_top,
             y_top,
             y_gauge,
@@ -723,36 +728,24 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         let (sp, cp) = (pose.sin_phi, pose.cos_phi);
         let off = pose.y - 0.5 * self.gauge + rail.y_gauge;
         let base = pose.h + r0 + rail.z_top;
-        let ry = rail.profile.y();
-        let nr = ry.len();
         let (umin, umax) = (rail.profile.y_min(), rail.profile.y_max());
-        let mut j = usize::MAX; // rail interval of the last point
+        let last = N.saturating_sub(2);
         let mut n = 0;
         let mut push = |s: f64, zwheel: f64| {
             let zw = zwheel - r0;
             let x = dhalf + s;
             let u = off + x * cp - zw * sp;
-            if !(u >= umin && u <= umax) || nr < 2 {
+            if !(u >= umin && u <= umax) {
                 return;
             }
-            // u increases along the scan: walk forward over a few rail knots, else (far jumps,
-            // dense knots on steep flanks) locate the interval by the bucket index.
-            if j >= nr - 1 || ry[j] > u {
-                j = rail.profile.interval(u);
-            } else {
-                let mut steps = 0;
-                while j + 2 < nr && ry[j + 1] <= u {
-                    j += 1;
-                    steps += 1;
-                    if steps == 8 {
-                        j = rail.profile.interval(u);
-                        break;
-                    }
-                }
-            }
-            let t = u - ry[j];
-            let c = rail.poly[j];
-            let zr = c[0] + t * (c[1] + t * (c[2] + t * c[3]));
+            // Uniform rail grid: index by division, interpolate linearly.
+            let f = (u - umin) * rail.scan_inv_h;
+            let k = (f as usize).min(last);
+            let w = f - k as f64;
+            let (Some(&z0), Some(&z1)) = (rail.scan_z.get(k), rail.scan_z.get(k + 1)) else {
+                return;
+            };
+            let zr = z0 + w * (z1 - z0);
             if let (Some(ss), Some(gg)) = (scan.s.get_mut(n), scan.gap.get_mut(n)) {
                 *ss = s;
                 *gg = base + x * sp + zw * cp - zr;
