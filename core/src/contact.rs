@@ -1268,7 +1268,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             } else {
                 lo = delta;
             }
-            if math::abs(r) <= 1e-12 * load || hi - lo < 1e-17 {
+            if math::abs(r) <= 1e-10 * load || hi - lo < 1e-17 {
                 break;
             }
             let newton = if df > 0.0 { delta - r / df } else { f64::NAN };
