@@ -55,22 +55,22 @@ use crate::wheelset::{Side, TrackGeometry, WheelsetGeometry};
 pub const MAX_CONTACTS: usize = 4;
 /// Maximum number of local-minimum candidates examined per wheel.
 const MAX_CANDIDATES: usize = 16;
-/// Coarse-gap window above the separation within which minima are refined [m]: far above the
+/// Coarse-gap window above the separation within which minima are refined \[m\]: far above the
 /// coarse-grid error `g''·Δ²/8` (< 1 µm), and the margin that lets a small roll update skip
 /// the verification rescan (see [`ROLL_RESCAN`]).
 const CANDIDATE_SLACK: f64 = 50e-6;
-/// A roll update smaller than this [rad] keeps the candidate set of the previous scan: a point
+/// A roll update smaller than this \[rad\] keeps the candidate set of the previous scan: a point
 /// outside the window would have to approach the minimum by more than [`CANDIDATE_SLACK`], i.e.
 /// have a gap sensitivity `|dg/dφ|` above 5 m/rad, which needs rail slopes above ~10 under the
 /// wheel within 50 µm of contact (a near-vertical flank) — not a contact a wheel reaches.
 const ROLL_RESCAN: f64 = 1e-5;
-/// The roll iteration stops when the two wheels' minimum gaps agree within this [m]
+/// The roll iteration stops when the two wheels' minimum gaps agree within this \[m\]
 /// (0.01 nm: a roll error below 1e-11 rad).
 const ROLL_GAP_TOL: f64 = 1e-14;
-/// After a rescan the fresh candidates must agree within this [m] (1 nm) for the pose to be
+/// After a rescan the fresh candidates must agree within this \[m\] (1 nm) for the pose to be
 /// accepted; measured profiles refine to slightly different points from a new start.
 const ROLL_ACCEPT: f64 = 1e-9;
-/// Residual accepted from the full-scan fallback [m] (0.1 µm), limited by the sub-grid
+/// Residual accepted from the full-scan fallback \[m\] (0.1 µm), limited by the sub-grid
 /// refinement of minima on rough measured profiles.
 const FALLBACK_ACCEPT: f64 = 1e-7;
 /// Minimum and maximum number of fine Winkler samples per interpenetration region: narrow
@@ -190,15 +190,15 @@ impl<const N: usize> MountedRail<N> {
     pub fn profile(&self) -> &Profile<N> {
         &self.profile
     }
-    /// Height of the top of rail in the mounted profile's coordinates [m].
+    /// Height of the top of rail in the mounted profile's coordinates \[m\].
     pub fn z_top(&self) -> f64 {
         self.z_top
     }
-    /// Lateral position of the top of rail [m].
+    /// Lateral position of the top of rail \[m\].
     pub fn y_top(&self) -> f64 {
         self.y_top
     }
-    /// Lateral position of the gauge point [m].
+    /// Lateral position of the gauge point \[m\].
     pub fn y_gauge(&self) -> f64 {
         self.y_gauge
     }
@@ -316,16 +316,16 @@ fn increasing_root(
 /// Tunable parameters of contact detection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DetectionParams {
-    /// Step of the coarse scan of the gap along the wheel profile [m] (default 0.5 mm).
+    /// Step of the coarse scan of the gap along the wheel profile \[m\] (default 0.5 mm).
     /// Local minima closer than about two steps may merge; each minimum is then refined to
     /// sub-grid precision on the splines.
     pub grid_step: f64,
     /// Largest step of the fine sampling inside interpenetration regions for the Winkler
-    /// integrals [m] (default 0.25 mm; midpoint rule with 32…64 samples per region, so narrow
+    /// integrals \[m\] (default 0.25 mm; midpoint rule with 32…64 samples per region, so narrow
     /// flange patches are sampled more finely and wide conformal ones not excessively). It is enlarged automatically if a region would exceed the workspace.
     pub fine_step: f64,
     /// Candidates whose rigid gap exceeds the wheel's minimum gap by at most this much are
-    /// reported [m]. Default 0.1 mm, about the Hertz approach of a 10 kN wheel load.
+    /// reported \[m\]. Default 0.1 mm, about the Hertz approach of a 10 kN wheel load.
     pub separation: f64,
     /// Elastic constants used to calibrate the Winkler stiffness.
     pub material: Material,
@@ -348,24 +348,24 @@ impl Default for DetectionParams {
 /// One contact point (rigid candidate or Winkler patch).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactPoint {
-    /// Lateral position on the wheel profile (from the running circle, + toward field) [m].
+    /// Lateral position on the wheel profile (from the running circle, + toward field) \[m\].
     pub y_wheel: f64,
-    /// Lateral position on the mounted rail profile [m].
+    /// Lateral position on the mounted rail profile \[m\].
     pub y_rail: f64,
-    /// Contact angle γ = atan(dz_rail/dy) in the side frame [rad] (+ rises toward the field side).
+    /// Contact angle γ = atan(dz_rail/dy) in the side frame \[rad\] (+ rises toward the field side).
     pub angle: f64,
-    /// Rolling radius `r0 − z_wheel(y_wheel)` [m].
+    /// Rolling radius `r0 − z_wheel(y_wheel)` \[m\].
     pub rolling_radius: f64,
     /// Wheel profile curvature at the point (profile frame, z up) [1/m].
     pub curv_wheel: f64,
     /// Rail profile curvature at the point (profile frame, z up) [1/m].
     pub curv_rail: f64,
-    /// Rigid: vertical gap at the point (≥ 0, 0 for the deepest) [m]. Flexible: maximum normal
-    /// interpenetration of the patch (> 0) [m].
+    /// Rigid: vertical gap at the point (≥ 0, 0 for the deepest) \[m\]. Flexible: maximum normal
+    /// interpenetration of the patch (> 0) \[m\].
     pub penetration: f64,
-    /// Flexible: normal load carried by the patch [N]. Rigid: 0.
+    /// Flexible: normal load carried by the patch \[N\]. Rigid: 0.
     pub load: f64,
-    /// Flexible: width of the patch along the surface (lateral, in the contact plane) [m].
+    /// Flexible: width of the patch along the surface (lateral, in the contact plane) \[m\].
     /// Rigid: 0.
     pub width: f64,
 }
@@ -377,7 +377,7 @@ pub struct WheelContacts {
     pub rigid: heapless::Vec<ContactPoint, MAX_CONTACTS>,
     /// Winkler patches ordered by `y_wheel`; empty for an unloaded (lifted) wheel.
     pub flexible: heapless::Vec<ContactPoint, MAX_CONTACTS>,
-    /// Vertical approach δ of the Winkler solution [m] (0 when unloaded).
+    /// Vertical approach δ of the Winkler solution \[m\] (0 when unloaded).
     pub approach: f64,
     /// Calibrated Winkler stiffness `k` [Pa/m] (0 when unloaded).
     pub winkler_stiffness: f64,
@@ -400,11 +400,11 @@ impl WheelContacts {
 /// Result for one wheelset position.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct WheelsetContact {
-    /// Lateral displacement of the wheelset [m].
+    /// Lateral displacement of the wheelset \[m\].
     pub y: f64,
-    /// Roll angle [rad] (+ lifts the left wheel).
+    /// Roll angle \[rad\] (+ lifts the left wheel).
     pub roll: f64,
-    /// Vertical position of the axle relative to `r0` above the top of rail [m].
+    /// Vertical position of the axle relative to `r0` above the top of rail \[m\].
     pub height: f64,
     /// Left and right wheel (`[left, right]`).
     pub wheels: [WheelContacts; 2],
@@ -421,7 +421,7 @@ impl WheelsetContact {
         }
     }
 
-    /// Rolling-radius difference `r_left − r_right` of the main rigid contacts [m].
+    /// Rolling-radius difference `r_left − r_right` of the main rigid contacts \[m\].
     pub fn delta_r(&self) -> Option<f64> {
         let l = self.wheels[0].main_rigid()?.rolling_radius;
         let r = self.wheels[1].main_rigid()?.rolling_radius;

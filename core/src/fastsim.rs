@@ -71,11 +71,11 @@ pub enum Bound {
 /// Input of one tangential contact problem (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FastsimInput {
-    /// Semi-axis in the rolling direction [m].
+    /// Semi-axis in the rolling direction \[m\].
     pub a: f64,
-    /// Lateral semi-axis [m].
+    /// Lateral semi-axis \[m\].
     pub b: f64,
-    /// Normal force [N].
+    /// Normal force \[N\].
     pub normal_force: f64,
     /// Longitudinal creepage ξ [-].
     pub xi: f64,
@@ -118,9 +118,9 @@ impl FastsimInput {
 /// Totals of one FASTSIM solution. Forces on the wheel (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FastsimResult {
-    /// Longitudinal force on the wheel [N].
+    /// Longitudinal force on the wheel \[N\].
     pub fx: f64,
-    /// Lateral force on the wheel [N].
+    /// Lateral force on the wheel \[N\].
     pub fy: f64,
     /// Spin moment on the wheel about `+z` through the patch centre [N·m].
     pub mz: f64,
@@ -150,23 +150,23 @@ impl FastsimResult {
 /// One element of the last solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Element {
-    /// Centre (or node) `x` in the patch frame [m].
+    /// Centre (or node) `x` in the patch frame \[m\].
     pub x: f64,
-    /// Strip centre `y` [m].
+    /// Strip centre `y` \[m\].
     pub y: f64,
-    /// Element length `Δx_j` [m].
+    /// Element length `Δx_j` \[m\].
     pub dx: f64,
-    /// Element width `Δy` [m].
+    /// Element width `Δy` \[m\].
     pub dy: f64,
-    /// Hertz (elliptic) pressure at the element, discrete-scaled as in the solve [Pa].
+    /// Hertz (elliptic) pressure at the element, discrete-scaled as in the solve \[Pa\].
     pub pressure: f64,
-    /// Traction on the wheel `(τx, τy)` [Pa].
+    /// Traction on the wheel `(τx, τy)` \[Pa\].
     pub traction: [f64; 2],
     /// `true` if the element slips.
     pub slip: bool,
     /// Rigid slip velocity `V |w|` [m/s] (0 in adhesion).
     pub slip_velocity: f64,
-    /// Sliding distance of a material point crossing the element, `|w| Δx` [m] (0 in adhesion).
+    /// Sliding distance of a material point crossing the element, `|w| Δx` \[m\] (0 in adhesion).
     pub sliding_distance: f64,
 }
 
@@ -232,11 +232,11 @@ pub fn flexibilities(
 /// Per-strip constants of the current solve (scratch).
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Strip {
-    /// Strip centre y [m].
+    /// Strip centre y \[m\].
     pub(crate) y: f64,
-    /// Half length a h_j [m].
+    /// Half length a h_j \[m\].
     half: f64,
-    /// Cell length Δx_j [m].
+    /// Cell length Δx_j \[m\].
     pub(crate) dx: f64,
     /// ξ/L1 − φ y/L3 times Δx_j.
     rx_dx: f64,
@@ -642,7 +642,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
         })
     }
 
-    /// Lateral element width `2b/NY` of the last solution [m].
+    /// Lateral element width `2b/NY` of the last solution \[m\].
     pub fn strip_width(&self) -> f64 {
         2.0 * self.b / NY as f64
     }

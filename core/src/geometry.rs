@@ -13,11 +13,11 @@ use crate::math;
 /// A uniform grid of lateral displacements `from, from + step, …, to` (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LateralGrid {
-    /// First displacement [m].
+    /// First displacement \[m\].
     pub from: f64,
-    /// Last displacement [m] (included when it lies on the grid within 1e-9 of a step).
+    /// Last displacement \[m\] (included when it lies on the grid within 1e-9 of a step).
     pub to: f64,
-    /// Step [m] (> 0).
+    /// Step \[m\] (> 0).
     pub step: f64,
 }
 
@@ -87,7 +87,7 @@ pub fn sweep<const N: usize, const C: usize, const F: usize>(
     Ok(n)
 }
 
-/// Fill `out` with `Δr(y) = r_left − r_right` [m] on `grid` (rigid contact, main points) and
+/// Fill `out` with `Δr(y) = r_left − r_right` \[m\] on `grid` (rigid contact, main points) and
 /// return the number of values. A position where a wheel has no contact is an error
 /// ([`ContactError::NoConvergence`] at its index), since Δr is undefined there.
 pub fn delta_r_table<const N: usize, const C: usize, const F: usize>(

@@ -54,7 +54,7 @@ use crate::math;
 /// Elastic constants of wheel and rail (both bodies of the same material).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
-    /// Shear modulus G [Pa].
+    /// Shear modulus G \[Pa\].
     pub shear_modulus: f64,
     /// Poisson's ratio ν [-].
     pub poisson: f64,
@@ -71,12 +71,12 @@ impl Default for Material {
 }
 
 impl Material {
-    /// Combined modulus `E* = G/(1−ν)` [Pa] of two identical bodies (reference.md §1).
+    /// Combined modulus `E* = G/(1−ν)` \[Pa\] of two identical bodies (reference.md §1).
     pub fn e_star(&self) -> f64 {
         self.shear_modulus / (1.0 - self.poisson)
     }
 
-    /// Young's modulus `E = 2G(1+ν)` [Pa].
+    /// Young's modulus `E = 2G(1+ν)` \[Pa\].
     pub fn young(&self) -> f64 {
         2.0 * self.shear_modulus * (1.0 + self.poisson)
     }
@@ -120,13 +120,13 @@ impl Default for HertzLimits {
 /// Solution of a Hertz problem. All lengths in m, pressure in Pa, curvature in 1/m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzPatch {
-    /// Semi-axis in the rolling direction `x` [m].
+    /// Semi-axis in the rolling direction `x` \[m\].
     pub a: f64,
-    /// Semi-axis in the lateral direction `y` [m].
+    /// Semi-axis in the lateral direction `y` \[m\].
     pub b: f64,
-    /// Maximum pressure `p0 = 3N/(2πab)` [Pa].
+    /// Maximum pressure `p0 = 3N/(2πab)` \[Pa\].
     pub p0: f64,
-    /// Mutual approach of distant points δ [m].
+    /// Mutual approach of distant points δ \[m\].
     pub approach: f64,
     /// Eccentricity `e = √(1 − (minor/major)²)` of the ellipse (independent of orientation).
     pub e: f64,
@@ -137,12 +137,12 @@ pub struct HertzPatch {
 }
 
 impl HertzPatch {
-    /// Normal force `N = (2π/3) a b p0` [N] carried by this patch.
+    /// Normal force `N = (2π/3) a b p0` \[N\] carried by this patch.
     pub fn normal_force(&self) -> f64 {
         2.0 * math::PI / 3.0 * self.a * self.b * self.p0
     }
 
-    /// Hertz pressure `p0 √(1 − x²/a² − y²/b²)` at patch point `(x, y)` [Pa]; 0 outside.
+    /// Hertz pressure `p0 √(1 − x²/a² − y²/b²)` at patch point `(x, y)` \[Pa\]; 0 outside.
     pub fn pressure(&self, x: f64, y: f64) -> f64 {
         if self.a <= 0.0 || self.b <= 0.0 {
             return 0.0;
@@ -326,7 +326,7 @@ fn bound_curvatures(
 }
 
 /// Solve the Hertz problem for relative curvatures `curv_a` (= A, rolling direction) and
-/// `curv_b` (= B, lateral) [1/m], normal force [N], material and near-conformal bound.
+/// `curv_b` (= B, lateral) [1/m], normal force \[N\], material and near-conformal bound.
 ///
 /// See the module docs for formulas, orientation, the bound and the `N = 0` zero patch.
 pub fn solve(
@@ -387,7 +387,7 @@ pub fn solve(
     })
 }
 
-/// Mutual approach δ [m] of the Hertz problem (convenience wrapper around [`solve`]).
+/// Mutual approach δ \[m\] of the Hertz problem (convenience wrapper around [`solve`]).
 pub fn approach_for(
     curv_a: f64,
     curv_b: f64,

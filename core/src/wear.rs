@@ -11,11 +11,11 @@
 //!
 //! Dry `k = (350, 4, 35, 5)·10⁻⁴`; man-made lubrication = dry/11, natural lubrication =
 //! dry/5.5 (computed exactly by division; the thesis' table shows the rounded quotients).
-//! Borders, factors and `k` are **[UNVERIFIED]** against Jendel's paper (reference.md §4) and
+//! Borders, factors and `k` are **\[UNVERIFIED\]** against Jendel's paper (reference.md §4) and
 //! are therefore an ordinary, user-replaceable value.
 //!
 //! # Hardness
-//! The source gives no value. Default [`DEFAULT_HARDNESS`] = 2.5 GPa **[UNVERIFIED]**:
+//! The source gives no value. Default [`DEFAULT_HARDNESS`] = 2.5 GPa **\[UNVERIFIED\]**:
 //! ER7/R7 wheel rims (EN 13262) are specified at roughly 235–255 HB; 255 HB = 255 kgf/mm² ≈
 //! 2.50 GPa (the Brinell number times g = 9.807 N/kgf), i.e. HV ≈ 265. The same `H` enters both the
 //! region border `0.8 H` and Archard's `p/H`. Override it per material.
@@ -50,7 +50,7 @@
 use crate::fastsim::Fastsim;
 use crate::math;
 
-/// Default wheel-steel hardness [Pa] (≈ 255 HB, ER7 rim) — [UNVERIFIED], see module docs.
+/// Default wheel-steel hardness \[Pa\] (≈ 255 HB, ER7 rim) — \[UNVERIFIED\], see module docs.
 pub const DEFAULT_HARDNESS: f64 = 2.5e9;
 
 /// Lubrication condition selecting a Jendel `k` set.
@@ -101,7 +101,7 @@ impl WearMap {
         }
     }
 
-    /// `k` for pressure `p` [Pa] and sliding velocity `v` [m/s] at hardness `H` [Pa].
+    /// `k` for pressure `p` \[Pa\] and sliding velocity `v` [m/s] at hardness `H` \[Pa\].
     #[inline]
     pub fn coefficient(&self, pressure: f64, slip_velocity: f64, hardness: f64) -> f64 {
         let [k1, k2, k3, k4] = self.k;
@@ -144,7 +144,7 @@ impl Default for WearMap {
 pub struct WearModel {
     /// The wear map.
     pub map: WearMap,
-    /// Hardness H [Pa].
+    /// Hardness H \[Pa\].
     pub hardness: f64,
 }
 
@@ -185,7 +185,7 @@ impl core::fmt::Display for WearError {
     }
 }
 
-/// Archard depth `k p s / H` [m] of one element passage.
+/// Archard depth `k p s / H` \[m\] of one element passage.
 #[inline]
 pub fn element_depth(k: f64, pressure: f64, sliding_distance: f64, hardness: f64) -> f64 {
     k * pressure * sliding_distance / hardness
@@ -194,11 +194,11 @@ pub fn element_depth(k: f64, pressure: f64, sliding_distance: f64, hardness: f64
 /// Wear of one patch per lateral strip (patch frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StripWear<const NY: usize> {
-    /// Strip centres `y` in the patch frame [m].
+    /// Strip centres `y` in the patch frame \[m\].
     pub y: [f64; NY],
-    /// Strip width Δy [m].
+    /// Strip width Δy \[m\].
     pub width: f64,
-    /// Depth lost per passage, `Σ_i k p_i s_i / H` [m].
+    /// Depth lost per passage, `Σ_i k p_i s_i / H` \[m\].
     pub depth_per_passage: [f64; NY],
     /// Worn volume per metre of running distance, `Σ_e k p |w| ΔA / H` [m³/m].
     pub volume_per_distance: f64,
@@ -286,11 +286,11 @@ pub enum PatchLateral {
 /// Where a patch sits on the wheel profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactOnProfile {
-    /// Lateral wheel-profile coordinate of the contact point `y_c` [m].
+    /// Lateral wheel-profile coordinate of the contact point `y_c` \[m\].
     pub y_contact: f64,
-    /// Contact angle γ [rad], `|γ| < π/2`.
+    /// Contact angle γ \[rad\], `|γ| < π/2`.
     pub contact_angle: f64,
-    /// Rolling radius `r` at the contact [m].
+    /// Rolling radius `r` at the contact \[m\].
     pub rolling_radius: f64,
     /// Orientation of the patch lateral axis.
     pub lateral: PatchLateral,
@@ -333,7 +333,7 @@ impl<const M: usize> WearDistribution<M> {
         self.distance = 0.0;
     }
 
-    /// Add the wear of one patch over a running distance `distance` [m].
+    /// Add the wear of one patch over a running distance `distance` \[m\].
     pub fn accumulate<const NY: usize>(
         &mut self,
         strips: &StripWear<NY>,
@@ -419,31 +419,31 @@ impl<const M: usize> WearDistribution<M> {
         self.volume_outside += v;
     }
 
-    /// Mean wear depth per bin (normal to the surface) [m].
+    /// Mean wear depth per bin (normal to the surface) \[m\].
     pub fn depth(&self) -> &[f64; M] {
         &self.depth
     }
-    /// Worn volume per bin [m³].
+    /// Worn volume per bin \[m³\].
     pub fn volume(&self) -> &[f64; M] {
         &self.volume
     }
-    /// Volume that fell outside the grid [m³].
+    /// Volume that fell outside the grid \[m³\].
     pub fn volume_outside(&self) -> f64 {
         self.volume_outside
     }
-    /// Total worn volume, inside and outside the grid [m³].
+    /// Total worn volume, inside and outside the grid \[m³\].
     pub fn total_volume(&self) -> f64 {
         self.volume.iter().sum::<f64>() + self.volume_outside
     }
-    /// Accumulated running distance [m].
+    /// Accumulated running distance \[m\].
     pub fn distance(&self) -> f64 {
         self.distance
     }
-    /// Lateral centre of bin `k` [m].
+    /// Lateral centre of bin `k` \[m\].
     pub fn bin_centre(&self, k: usize) -> f64 {
         self.y0 + (k as f64 + 0.5) * self.dy
     }
-    /// Bin width [m].
+    /// Bin width \[m\].
     pub fn bin_width(&self) -> f64 {
         self.dy
     }

@@ -44,11 +44,11 @@ impl Side {
 /// Wheelset dimensions.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WheelsetGeometry {
-    /// Distance between the two flange backs (inner faces) [m]; 1.360 m standard gauge.
+    /// Distance between the two flange backs (inner faces) \[m\]; 1.360 m standard gauge.
     pub flange_back_distance: f64,
-    /// Lateral distance of the running circle from the flange back [m]; 0.070 m (EN 13715).
+    /// Lateral distance of the running circle from the flange back \[m\]; 0.070 m (EN 13715).
     pub running_circle_offset: f64,
-    /// Nominal rolling radius at the running circle [m]; 0.46 m.
+    /// Nominal rolling radius at the running circle \[m\]; 0.46 m.
     pub nominal_radius: f64,
 }
 
@@ -63,7 +63,7 @@ impl Default for WheelsetGeometry {
 }
 
 impl WheelsetGeometry {
-    /// Half the lateral distance between the two running circles [m] (0.750 m by default).
+    /// Half the lateral distance between the two running circles \[m\] (0.750 m by default).
     pub fn running_circle_half_spacing(&self) -> f64 {
         0.5 * self.flange_back_distance + self.running_circle_offset
     }
@@ -83,11 +83,11 @@ impl WheelsetGeometry {
 /// Track dimensions.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrackGeometry {
-    /// Track gauge [m] between the gauge points; 1.435 m.
+    /// Track gauge \[m\] between the gauge points; 1.435 m.
     pub gauge: f64,
-    /// Depth of the gauge point below the top of rail [m]; 0.014 m.
+    /// Depth of the gauge point below the top of rail \[m\]; 0.014 m.
     pub gauge_depth: f64,
-    /// Rail inclination toward the track centre [rad] applied to the rail profile when it is
+    /// Rail inclination toward the track centre \[rad\] applied to the rail profile when it is
     /// mounted; `atan(1/40)` by default, 0 for a rail profile that already includes it.
     pub rail_inclination: f64,
 }
