@@ -9,11 +9,11 @@ use std::fmt::Write;
 /// One lateral position of a geometry sweep, in mm.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeometryPoint {
-    /// Lateral displacement of the wheelset [mm].
+    /// Lateral displacement of the wheelset \[mm\].
     pub y_mm: f64,
-    /// Δr = r_left − r_right [mm] (None: a wheel has no contact).
+    /// Δr = r_left − r_right \[mm\] (None: a wheel has no contact).
     pub delta_r_mm: Option<f64>,
-    /// Contact positions on the wheel profiles [mm], `[left, right]`.
+    /// Contact positions on the wheel profiles \[mm\], `[left, right]`.
     pub contacts_mm: [Vec<f64>; 2],
 }
 
@@ -233,13 +233,13 @@ pub fn geometry_svg(title: &str, data: &[GeometryPoint]) -> String {
 /// A run of FASTSIM cells of one strip in the same state (adhesion or slip), patch frame, mm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellRun {
-    /// Rolling-direction start of the run [mm].
+    /// Rolling-direction start of the run \[mm\].
     pub x0_mm: f64,
-    /// Rolling-direction end of the run [mm].
+    /// Rolling-direction end of the run \[mm\].
     pub x1_mm: f64,
-    /// Lateral start of the strip [mm].
+    /// Lateral start of the strip \[mm\].
     pub y0_mm: f64,
-    /// Lateral end of the strip [mm].
+    /// Lateral end of the strip \[mm\].
     pub y1_mm: f64,
     /// `true` for slip, `false` for adhesion.
     pub slip: bool,
@@ -250,9 +250,9 @@ pub struct CellRun {
 pub struct PatchMap {
     /// Caption of the panel.
     pub label: String,
-    /// Semi-axis in the rolling direction [mm].
+    /// Semi-axis in the rolling direction \[mm\].
     pub a_mm: f64,
-    /// Lateral semi-axis [mm].
+    /// Lateral semi-axis \[mm\].
     pub b_mm: f64,
     /// Cell runs (adhesion and slip).
     pub runs: Vec<CellRun>,

@@ -32,19 +32,19 @@ pub type CliProfile = Profile<CAPACITY>;
 /// Mounted rail type of the command-line tool.
 pub type CliRail = MountedRail<CAPACITY>;
 
-/// Backstep tolerance of the functional-section step [mm] (MiniProf measurement noise).
+/// Backstep tolerance of the functional-section step \[mm\] (MiniProf measurement noise).
 pub const BACKSTEP_TOL_MM: f64 = 0.02;
-/// Default smoothing cut-off wavelength for MiniProf (measured) files [mm].
+/// Default smoothing cut-off wavelength for MiniProf (measured) files \[mm\].
 pub const MINIPROF_DEFAULT_SMOOTH_MM: f64 = 2.0;
-/// Uniform knot spacing of loaded wheel profiles [m] (divides the 0.25 mm contact scan step).
+/// Uniform knot spacing of loaded wheel profiles \[m\] (divides the 0.25 mm contact scan step).
 pub const WHEEL_RESAMPLE_STEP: f64 = 0.05e-3;
-/// Depth of the gauge point below the top of rail [m].
+/// Depth of the gauge point below the top of rail \[m\].
 pub const GAUGE_DEPTH: f64 = 0.014;
 
 /// How a profile is loaded.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LoadOptions {
-    /// Smoothing cut-off wavelength [mm]; `None` = the format's default (0 for SIMPACK/plain,
+    /// Smoothing cut-off wavelength \[mm\]; `None` = the format's default (0 for SIMPACK/plain,
     /// 2 mm for MiniProf), `Some(0.0)` = no smoothing.
     pub smooth_mm: Option<f64>,
     /// Do not resample wheels (keep the file's knots).
@@ -60,7 +60,7 @@ pub struct Loaded {
     pub section_mm: Vec<[f64; 2]>,
     /// What the functional-section step dropped.
     pub trim: Trim,
-    /// Smoothing cut-off wavelength actually applied [mm] (0 = none).
+    /// Smoothing cut-off wavelength actually applied \[mm\] (0 = none).
     pub smooth_mm: f64,
     /// The core profile (SI), smoothed and (wheels) resampled.
     pub profile: Box<CliProfile>,
@@ -290,7 +290,7 @@ pub fn mount_rail(rail: &Loaded, inclination: f64) -> Result<Box<CliRail>> {
     Ok(Box::new(r))
 }
 
-/// The effective inclination angle [rad]: 0 with `--rail-canted`, else `--inclination`
+/// The effective inclination angle \[rad\]: 0 with `--rail-canted`, else `--inclination`
 /// (default 1:40).
 pub fn effective_inclination(rail_canted: bool, inclination: Option<&str>) -> Result<f64> {
     match (rail_canted, inclination) {

@@ -45,12 +45,12 @@ use crate::plot::{CellRun, PatchMap};
 
 /// FASTSIM grids supported by `--grid` (NX × NY).
 pub const GRIDS: [(usize, usize); 4] = [(20, 20), (50, 50), (100, 100), (200, 200)];
-/// Bin width of the wear distribution [mm].
+/// Bin width of the wear distribution \[mm\].
 pub const BIN_MM: f64 = 0.1;
-/// The wear distribution covers `[−HALF_RANGE_MM, +HALF_RANGE_MM]` of the wheel profile [mm].
+/// The wear distribution covers `[−HALF_RANGE_MM, +HALF_RANGE_MM]` of the wheel profile \[mm\].
 pub const HALF_RANGE_MM: f64 = 100.0;
 const BINS: usize = 2000;
-/// Running distance the wear depth refers to [m] (1 km).
+/// Running distance the wear depth refers to \[m\] (1 km).
 pub const DEPTH_DISTANCE_M: f64 = 1000.0;
 /// Default rolling speed [m/s]: the Manchester benchmark's V = 2 m/s (reference.md §5).
 pub const DEFAULT_SPEED: f64 = 2.0;
@@ -99,10 +99,10 @@ impl From<SideArg> for Side {
 #[derive(Debug, clap::Args)]
 #[command(group(ArgGroup::new("input").required(true).args(["a_mm", "curv_a_per_mm", "wheel"])))]
 pub struct ContactArgs {
-    /// Explicit patch: semi-axis in the rolling direction [mm] (with --b-mm).
+    /// Explicit patch: semi-axis in the rolling direction \[mm\] (with --b-mm).
     #[arg(long, value_name = "A", requires = "b_mm", conflicts_with_all = ["curv_a_per_mm", "curv_b_per_mm", "wheel"])]
     pub a_mm: Option<f64>,
-    /// Explicit patch: lateral semi-axis [mm] (with --a-mm).
+    /// Explicit patch: lateral semi-axis \[mm\] (with --a-mm).
     #[arg(long, value_name = "B", requires = "a_mm", conflicts_with_all = ["curv_a_per_mm", "curv_b_per_mm", "wheel"])]
     pub b_mm: Option<f64>,
     /// Explicit patch: longitudinal relative curvature A [1/mm] (with --curv-b-per-mm).
@@ -121,7 +121,7 @@ pub struct ContactArgs {
         conflicts_with = "wheel"
     )]
     pub curv_b_per_mm: Option<f64>,
-    /// Explicit patch: normal force [N].
+    /// Explicit patch: normal force \[N\].
     #[arg(
         long,
         value_name = "N",
@@ -129,7 +129,7 @@ pub struct ContactArgs {
         conflicts_with = "wheel"
     )]
     pub normal_force_n: Option<f64>,
-    /// Explicit patch: contact point on the wheel profile [mm] (for the wear distribution).
+    /// Explicit patch: contact point on the wheel profile \[mm\] (for the wear distribution).
     #[arg(
         long,
         value_name = "MM",
@@ -138,7 +138,7 @@ pub struct ContactArgs {
         conflicts_with = "wheel"
     )]
     pub y_contact_mm: f64,
-    /// Explicit patch: contact angle [rad] (for the wear distribution).
+    /// Explicit patch: contact angle \[rad\] (for the wear distribution).
     #[arg(
         long,
         value_name = "RAD",
@@ -147,7 +147,7 @@ pub struct ContactArgs {
         conflicts_with = "wheel"
     )]
     pub angle_rad: f64,
-    /// Explicit patch: rolling radius [mm] (for the wear distribution).
+    /// Explicit patch: rolling radius \[mm\] (for the wear distribution).
     #[arg(
         long,
         value_name = "MM",
@@ -162,7 +162,7 @@ pub struct ContactArgs {
     /// Profile mode: rail profile file (both rails).
     #[arg(long, value_name = "FILE", requires = "wheel")]
     pub rail: Option<PathBuf>,
-    /// Profile mode: lateral displacement of the wheelset [mm] (+ to the left).
+    /// Profile mode: lateral displacement of the wheelset \[mm\] (+ to the left).
     #[arg(
         long,
         value_name = "MM",
@@ -171,7 +171,7 @@ pub struct ContactArgs {
         requires = "wheel"
     )]
     pub y: f64,
-    /// Profile mode: vertical load on each wheel [N].
+    /// Profile mode: vertical load on each wheel \[N\].
     #[arg(long, value_name = "N", requires = "wheel")]
     pub load: Option<f64>,
     /// Wheel: profile mode — only this wheel (default both); explicit mode — orientation of the
@@ -206,7 +206,7 @@ pub struct ContactArgs {
     /// Coefficient of friction μ.
     #[arg(long, value_name = "M", default_value_t = DEFAULT_MU)]
     pub mu: f64,
-    /// Shear modulus G [MPa].
+    /// Shear modulus G \[MPa\].
     #[arg(long, value_name = "G", default_value_t = 82000.0)]
     pub g_mpa: f64,
     /// Poisson's ratio ν.
@@ -224,7 +224,7 @@ pub struct ContactArgs {
     /// Lubrication condition of the Jendel wear map.
     #[arg(long, value_enum, default_value_t = LubricationArg::Dry)]
     pub lubrication: LubricationArg,
-    /// Wheel hardness [GPa] (Archard's H and the 0.8 H pressure border).
+    /// Wheel hardness \[GPa\] (Archard's H and the 0.8 H pressure border).
     #[arg(long, value_name = "H", default_value_t = DEFAULT_HARDNESS * 1e-9)]
     pub hardness_gpa: f64,
     /// Also write an SVG adhesion/slip map of the patch(es).
@@ -241,9 +241,9 @@ pub struct ContactArgs {
 /// One wear bin in the JSON output.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct WearBinOut {
-    /// Bin centre on the wheel profile [mm].
+    /// Bin centre on the wheel profile \[mm\].
     pub y_mm: f64,
-    /// Circumferential mean depth (normal to the surface) after 1 km of running [mm].
+    /// Circumferential mean depth (normal to the surface) after 1 km of running \[mm\].
     pub depth_mm_per_km: f64,
 }
 
@@ -252,27 +252,27 @@ pub struct WearBinOut {
 pub struct PatchOut {
     /// Profile mode: `L` or `R`; explicit mode: the `--side` letter.
     pub wheel: String,
-    /// Contact point on the wheel profile [mm].
+    /// Contact point on the wheel profile \[mm\].
     pub y_wheel_mm: f64,
-    /// Contact point on the rail profile [mm] (profile mode only).
+    /// Contact point on the rail profile \[mm\] (profile mode only).
     pub y_rail_mm: Option<f64>,
-    /// Contact angle [rad].
+    /// Contact angle \[rad\].
     pub angle_rad: f64,
-    /// Rolling radius [mm].
+    /// Rolling radius \[mm\].
     pub rolling_radius_mm: f64,
-    /// Normal force [N].
+    /// Normal force \[N\].
     pub normal_force_n: f64,
     /// Longitudinal relative curvature A used by Hertz [1/mm].
     pub curv_a_per_mm: f64,
     /// Lateral relative curvature B used by Hertz [1/mm].
     pub curv_b_per_mm: f64,
-    /// Semi-axis in the rolling direction [mm].
+    /// Semi-axis in the rolling direction \[mm\].
     pub a_mm: f64,
-    /// Lateral semi-axis [mm].
+    /// Lateral semi-axis \[mm\].
     pub b_mm: f64,
-    /// Maximum Hertz pressure [MPa].
+    /// Maximum Hertz pressure \[MPa\].
     pub p0_mpa: f64,
-    /// Hertz approach δ [mm].
+    /// Hertz approach δ \[mm\].
     pub approach_mm: f64,
     /// Longitudinal creepage ξ.
     pub xi: f64,
@@ -282,9 +282,9 @@ pub struct PatchOut {
     pub phi_per_mm: f64,
     /// Coefficient of friction.
     pub mu: f64,
-    /// Longitudinal force on the wheel [N].
+    /// Longitudinal force on the wheel \[N\].
     pub fx_n: f64,
-    /// Lateral force on the wheel [N].
+    /// Lateral force on the wheel \[N\].
     pub fy_n: f64,
     /// Spin moment on the wheel about +z [N·mm].
     pub mz_nmm: f64,
@@ -303,11 +303,11 @@ pub struct PatchOut {
 /// JSON output of `contact` in profile mode.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProfileOut {
-    /// Lateral displacement of the wheelset [mm].
+    /// Lateral displacement of the wheelset \[mm\].
     pub y_mm: f64,
-    /// Roll angle [rad].
+    /// Roll angle \[rad\].
     pub roll_rad: f64,
-    /// Wheel load [N].
+    /// Wheel load \[N\].
     pub load_n: f64,
     /// Every patch of the chosen wheel(s), left first, by y_wheel.
     pub patches: Vec<PatchOut>,
@@ -339,7 +339,7 @@ pub struct Placement {
     pub side: Side,
     /// Contact point on the profile, angle, radius, orientation.
     pub contact: ContactOnProfile,
-    /// Rail coordinate [m] (profile mode).
+    /// Rail coordinate \[m\] (profile mode).
     pub y_rail: Option<f64>,
 }
 
@@ -380,7 +380,7 @@ fn positive(v: f64, what: &str) -> Result<f64> {
 }
 
 /// Relative curvatures `(A, B)` [1/m] for which Hertz (no near-conformal bound) gives the
-/// semi-axes `a` (rolling) and `b` (lateral) [m] under `normal_force` [N] and `material`.
+/// semi-axes `a` (rolling) and `b` (lateral) \[m\] under `normal_force` \[N\] and `material`.
 ///
 /// The axis ratio depends only on `ρ = min(A,B)/max(A,B)` (monotone): `ρ` is found by bisection
 /// on `ln ρ` with `(A, B) = (ρ, 1)`; the size scales as `(A+B)^{-1/3}`, which fixes `A + B`.
@@ -424,7 +424,7 @@ pub fn curvatures_for_axes(
     Ok(if a >= b { (long, short) } else { (short, long) })
 }
 
-/// Hertz patch and normal force [N] of the explicit mode.
+/// Hertz patch and normal force \[N\] of the explicit mode.
 fn explicit_hertz(a: &ContactArgs, material: &Material) -> Result<(HertzPatch, f64)> {
     let n = finite(a.normal_force_n.unwrap_or(0.0), "--normal-force-n")?;
     if n <= 0.0 {
@@ -594,7 +594,7 @@ fn solve_patch<const NX: usize, const NY: usize>(
     Ok((out, map))
 }
 
-/// Dispatches [`solve_patch`] on the grid.
+/// Dispatches the patch solve (`solve_patch`) on the chosen FASTSIM grid.
 pub fn evaluate(
     hz: &HertzPatch,
     normal_force: f64,

@@ -30,7 +30,7 @@ pub struct GeometryArgs {
     /// Optional different right rail profile.
     #[arg(long, value_name = "FILE")]
     pub rail_right: Option<PathBuf>,
-    /// Lateral displacements FROM:TO:STEP [mm].
+    /// Lateral displacements FROM:TO:STEP \[mm\].
     #[arg(
         long,
         value_name = "FROM:TO:STEP",
@@ -38,7 +38,7 @@ pub struct GeometryArgs {
         allow_hyphen_values = true
     )]
     pub y: String,
-    /// Vertical load per wheel [N]: report the Winkler contact patches (default: rigid
+    /// Vertical load per wheel \[N\]: report the Winkler contact patches (default: rigid
     /// contact points only).
     #[arg(long, value_name = "N")]
     pub load: Option<f64>,
@@ -56,23 +56,23 @@ pub struct GeometryArgs {
 /// One contact in the JSON output (mm, rad, 1/mm, N).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct ContactOut {
-    /// Lateral position on the wheel profile [mm].
+    /// Lateral position on the wheel profile \[mm\].
     pub y_wheel_mm: f64,
-    /// Lateral position on the (mounted) rail profile [mm].
+    /// Lateral position on the (mounted) rail profile \[mm\].
     pub y_rail_mm: f64,
-    /// Contact angle [rad].
+    /// Contact angle \[rad\].
     pub angle_rad: f64,
-    /// Rolling radius [mm].
+    /// Rolling radius \[mm\].
     pub rolling_radius_mm: f64,
     /// Wheel profile curvature [1/mm] (profile frame, z up).
     pub curv_wheel_per_mm: f64,
     /// Rail profile curvature [1/mm] (profile frame, z up).
     pub curv_rail_per_mm: f64,
-    /// Rigid: gap above the deepest point [mm]; Winkler: maximum interpenetration [mm].
+    /// Rigid: gap above the deepest point \[mm\]; Winkler: maximum interpenetration \[mm\].
     pub penetration_mm: f64,
-    /// Winkler: normal load of the patch [N]; rigid: 0.
+    /// Winkler: normal load of the patch \[N\]; rigid: 0.
     pub load_n: f64,
-    /// Winkler: patch width [mm]; rigid: 0.
+    /// Winkler: patch width \[mm\]; rigid: 0.
     pub width_mm: f64,
 }
 
@@ -101,20 +101,20 @@ pub struct WheelOut {
     pub contacts: Vec<ContactOut>,
     /// The rigid contact points (by y_wheel).
     pub rigid: Vec<ContactOut>,
-    /// Winkler vertical approach [mm] (0 without load).
+    /// Winkler vertical approach \[mm\] (0 without load).
     pub approach_mm: f64,
 }
 
 /// One lateral position in the JSON output.
 #[derive(Debug, Clone, Serialize)]
 pub struct RowOut {
-    /// Lateral displacement of the wheelset [mm] (+ to the left).
+    /// Lateral displacement of the wheelset \[mm\] (+ to the left).
     pub y_mm: f64,
-    /// Roll angle [rad] (+ lifts the left wheel).
+    /// Roll angle \[rad\] (+ lifts the left wheel).
     pub roll_rad: f64,
-    /// Axle height relative to r0 above the top of rail [mm].
+    /// Axle height relative to r0 above the top of rail \[mm\].
     pub height_mm: f64,
-    /// r_left − r_right of the main rigid contacts [mm] (null if a wheel has no contact).
+    /// r_left − r_right of the main rigid contacts \[mm\] (null if a wheel has no contact).
     pub delta_r_mm: Option<f64>,
     /// `[L, R]`.
     pub wheels: Vec<WheelOut>,
@@ -345,7 +345,7 @@ pub fn compute(
     Ok(out)
 }
 
-/// `Δr(y) = r_left − r_right` [m] of the main rigid contacts on `grid` (as
+/// `Δr(y) = r_left − r_right` \[m\] of the main rigid contacts on `grid` (as
 /// [`wearcore::geometry::delta_r_table`], with the sweep of [`compute`]). A position where a wheel has no
 /// contact is an error.
 pub fn delta_r(

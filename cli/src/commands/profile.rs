@@ -31,7 +31,7 @@ pub struct InfoArgs {
     /// Expected kind (needed for plain files whose shape is ambiguous).
     #[arg(long, value_enum)]
     pub kind: Option<KindArg>,
-    /// Smoothing cut-off wavelength [mm] before Sd/Sh/qR (default: 0 for SIMPACK/plain, 2 for
+    /// Smoothing cut-off wavelength \[mm\] before Sd/Sh/qR (default: 0 for SIMPACK/plain, 2 for
     /// MiniProf files).
     #[arg(long, value_name = "MM")]
     pub smooth: Option<f64>,
@@ -73,7 +73,7 @@ pub struct StandardArgs {
     /// UIC60 only: inclination built into the profile: 1:40 (default), 1:20, none, 1:N or rad.
     #[arg(long, value_name = "INCL", allow_hyphen_values = true)]
     pub inclination: Option<String>,
-    /// Point spacing [mm] (S1002: along y, per segment; UIC60: along the arc, per piece).
+    /// Point spacing \[mm\] (S1002: along y, per segment; UIC60: along the arc, per piece).
     #[arg(long, value_name = "MM", default_value_t = 0.1)]
     pub step: f64,
 }
@@ -121,27 +121,27 @@ pub struct ProfileInfo {
     pub duplicates: usize,
     /// Backsteps ≤ 0.02 mm removed.
     pub backsteps: usize,
-    /// Extent of the functional section [mm].
+    /// Extent of the functional section \[mm\].
     pub y_min_mm: f64,
-    /// Extent [mm].
+    /// Extent \[mm\].
     pub y_max_mm: f64,
-    /// Extent [mm].
+    /// Extent \[mm\].
     pub z_min_mm: f64,
-    /// Extent [mm].
+    /// Extent \[mm\].
     pub z_max_mm: f64,
-    /// Smoothing cut-off wavelength applied before the measures [mm].
+    /// Smoothing cut-off wavelength applied before the measures \[mm\].
     pub smooth_mm: f64,
-    /// Flange thickness Sd [mm] (wheels).
+    /// Flange thickness Sd \[mm\] (wheels).
     pub sd_mm: Option<f64>,
-    /// Flange height Sh [mm] (wheels).
+    /// Flange height Sh \[mm\] (wheels).
     pub sh_mm: Option<f64>,
-    /// Flange slope qR [mm] (wheels).
+    /// Flange slope qR \[mm\] (wheels).
     pub qr_mm: Option<f64>,
-    /// The file header's Sd [mm], if present.
+    /// The file header's Sd \[mm\], if present.
     pub file_sd_mm: Option<f64>,
-    /// The file header's Sh [mm], if present.
+    /// The file header's Sh \[mm\], if present.
     pub file_sh_mm: Option<f64>,
-    /// The file header's qR [mm], if present.
+    /// The file header's qR \[mm\], if present.
     pub file_qr_mm: Option<f64>,
     /// Warnings of reading, trimming and measuring.
     pub warnings: Vec<String>,

@@ -44,10 +44,10 @@ use super::{
     ProfileKind, META_WARNING, MIN_POINTS,
 };
 
-/// Default distance of the wheel's running circle (taperline) from the flange back [mm].
+/// Default distance of the wheel's running circle (taperline) from the flange back \[mm\].
 pub const DEFAULT_TAPERLINE_MM: f64 = 70.0;
 
-/// Tolerance between the header `Sh` and the flange height measured from the points [mm]
+/// Tolerance between the header `Sh` and the flange height measured from the points \[mm\]
 /// above which a warning is recorded.
 pub const SH_TOLERANCE_MM: f64 = 1.0;
 
