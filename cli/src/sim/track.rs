@@ -222,16 +222,15 @@ impl TypeCurve {
             if item.is_empty() {
                 continue;
             }
-            let (key, value) = match item.split_once('=') {
-                Some((k, v)) => (k.trim(), v.trim()),
-                None => {
-                    return Err(bad(
+            let (key, value) =
+                match item.split_once('=') {
+                    Some((k, v)) => (k.trim(), v.trim()),
+                    None => return Err(bad(
                         item,
                         "`key=value` (keys radius, speed, cant, length, transition, entry, exit)",
                         item,
-                    ))
-                }
-            };
+                    )),
+                };
             let dup = || TrackError::DuplicateKey {
                 key: key.to_string(),
             };
@@ -424,7 +423,10 @@ impl TrackLayout {
 
     /// Layout with an explicit curve direction (a right curve mirrors the left one:
     /// curvature and cant angle change sign).
-    pub fn with_direction(curve: &TypeCurve, direction: CurveDirection) -> Result<Self, TrackError> {
+    pub fn with_direction(
+        curve: &TypeCurve,
+        direction: CurveDirection,
+    ) -> Result<Self, TrackError> {
         curve.validate()?;
         let sign = match direction {
             CurveDirection::Left => 1.0,
@@ -612,12 +614,20 @@ impl TrackFlexibility {
 
     /// Check: stiffnesses > 0 (finite or `+∞`), dampings finite and ≥ 0.
     pub fn validate(&self) -> Result<(), TrackError> {
-        for (key, k) in [("kyrt", self.kyrt), ("kzrt", self.kzrt), ("kytg", self.kytg)] {
+        for (key, k) in [
+            ("kyrt", self.kyrt),
+            ("kzrt", self.kzrt),
+            ("kytg", self.kytg),
+        ] {
             if k.is_nan() || k <= 0.0 {
                 return Err(bad(key, "a stiffness > 0 N/m (or infinite = rigid)", k));
             }
         }
-        for (key, c) in [("cyrt", self.cyrt), ("czrt", self.czrt), ("cytg", self.cytg)] {
+        for (key, c) in [
+            ("cyrt", self.cyrt),
+            ("czrt", self.czrt),
+            ("cytg", self.cytg),
+        ] {
             if !(c.is_finite() && c >= 0.0) {
                 return Err(bad(key, "a finite damping ≥ 0 N·s/m", c));
             }
@@ -984,10 +994,7 @@ impl Irregularity {
         if distance.len() < 2 {
             return Err(err(
                 last_line,
-                format!(
-                    "expected at least 2 data lines, found {}",
-                    distance.len()
-                ),
+                format!("expected at least 2 data lines, found {}", distance.len()),
             ));
         }
         Ok(Irregularity {
