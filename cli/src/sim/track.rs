@@ -26,37 +26,37 @@ use std::path::Path;
 
 use wearcore::math;
 
-/// Nominal lateral distance between the left and right wheel–rail contact points [m], used
+/// Nominal lateral distance between the left and right wheel–rail contact points \[m\], used
 /// to convert the cant (height difference of the rails) into the cant angle,
 /// `φ = asin(cant / RAIL_SPACING)`. 1.5 m is the usual value for standard gauge (1435 mm gauge
 /// plus a rail-head width, ≈ 2 × 0.750 m running-circle half distance).
 pub const RAIL_SPACING: f64 = 1.5;
 
-/// Acceleration of gravity used for the quasi-static quantities [m/s²].
+/// Acceleration of gravity used for the quasi-static quantities \[m/s²\].
 pub const GRAVITY: f64 = 9.81;
 
-/// Largest accepted cant [m] (exclusive). Operational limits are ≈ 0.150–0.180 m.
+/// Largest accepted cant \[m\] (exclusive). Operational limits are ≈ 0.150–0.180 m.
 pub const MAX_CANT: f64 = 0.2;
 
-/// Default length of the circular curve (or of the straight's middle part) [m].
+/// Default length of the circular curve (or of the straight's middle part) \[m\].
 pub const DEFAULT_CURVE_LENGTH: f64 = 500.0;
 
-/// Default straight entry length before the first transition [m] (lets the vehicle settle).
+/// Default straight entry length before the first transition \[m\] (lets the vehicle settle).
 pub const DEFAULT_ENTRY_LENGTH: f64 = 100.0;
 
-/// Default straight exit length after the run-off transition [m].
+/// Default straight exit length after the run-off transition \[m\].
 pub const DEFAULT_EXIT_LENGTH: f64 = 100.0;
 
-/// Minimum default transition length [m].
+/// Minimum default transition length \[m\].
 pub const MIN_TRANSITION_LENGTH: f64 = 20.0;
 
 /// Default cant run-up gradient, `cant / transition_length` ≤ 1:400.
 pub const CANT_GRADIENT: f64 = 1.0 / 400.0;
 
-/// Default limit of the rate of change of cant while running through a transition [m/s].
+/// Default limit of the rate of change of cant while running through a transition \[m/s\].
 pub const CANT_RATE: f64 = 0.050;
 
-/// Default limit of the rate of change of cant deficiency in a transition [m/s].
+/// Default limit of the rate of change of cant deficiency in a transition \[m/s\].
 pub const CANT_DEFICIENCY_RATE: f64 = 0.055;
 
 /// Errors of the track module: type-curve text, parameter validation, irregularity synthesis
@@ -129,25 +129,25 @@ fn bad(key: &str, expected: impl Into<String>, found: impl std::fmt::Display) ->
 /// One type curve of the simulation set (method.md §1.1), in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TypeCurve {
-    /// Radius of the circular curve [m]; `None` = straight track.
+    /// Radius of the circular curve \[m\]; `None` = straight track.
     pub radius: Option<f64>,
-    /// Vehicle speed (constant) [m/s].
+    /// Vehicle speed (constant) \[m/s\].
     pub speed: f64,
-    /// Cant: height difference of the rails in the circular curve [m] (0 on straight track).
+    /// Cant: height difference of the rails in the circular curve \[m\] (0 on straight track).
     pub cant: f64,
-    /// Length of the circular curve [m] (of the middle part for straight track).
+    /// Length of the circular curve \[m\] (of the middle part for straight track).
     pub curve_length: f64,
-    /// Length of each clothoid transition [m] (0 for straight track); default
+    /// Length of each clothoid transition \[m\] (0 for straight track); default
     /// [`default_transition_length`].
     pub transition_length: f64,
-    /// Straight entry before the first transition [m].
+    /// Straight entry before the first transition \[m\].
     pub entry_length: f64,
-    /// Straight exit after the run-off transition [m].
+    /// Straight exit after the run-off transition \[m\].
     pub exit_length: f64,
 }
 
-/// Default clothoid transition length [m] for a curve of `radius` [m] run at `speed` [m/s]
-/// with `cant` [m]: the largest of
+/// Default clothoid transition length \[m\] for a curve of `radius` \[m\] run at `speed` \[m/s\]
+/// with `cant` \[m\]: the largest of
 /// - [`MIN_TRANSITION_LENGTH`] (20 m),
 /// - the cant gradient rule `cant / CANT_GRADIENT` (1:400 ⇒ 400·cant),
 /// - the rate-of-cant rule `speed · cant / CANT_RATE` (50 mm/s),
@@ -155,7 +155,7 @@ pub struct TypeCurve {
 ///   with `e_d = speed²·RAIL_SPACING/(g·radius) − cant`.
 ///
 /// Returns 0 for straight track (`radius = None`). The three rules follow common design
-/// practice (limits of the order of EN 13803 normal values) [UNVERIFIED, memory]; they are a
+/// practice (limits of the order of EN 13803 normal values) \[UNVERIFIED, memory\]; they are a
 /// documented default, the user can give the length explicitly.
 pub fn default_transition_length(radius: Option<f64>, speed: f64, cant: f64) -> f64 {
     let Some(r) = radius else {
@@ -360,7 +360,7 @@ impl TypeCurve {
         Ok(())
     }
 
-    /// Cant deficiency in the circular curve at the type curve's own speed [m]
+    /// Cant deficiency in the circular curve at the type curve's own speed \[m\]
     /// (see [`TrackLayout::cant_deficiency`]); 0 on straight track.
     pub fn cant_deficiency(&self) -> f64 {
         match self.radius {
@@ -398,15 +398,15 @@ pub enum Section {
     Exit,
 }
 
-/// Geometry of one type curve along the track coordinate `s` [m] (distance from the start of
+/// Geometry of one type curve along the track coordinate `s` \[m\] (distance from the start of
 /// the entry straight): curvature, cant, heading and quasi-static curving quantities.
 ///
-/// Outside `[0, total_length]` the track continues straight without cant.
+/// Outside `\[0, total_length\]` the track continues straight without cant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackLayout {
-    /// Signed curvature of the circular curve [1/m] (+ = left).
+    /// Signed curvature of the circular curve \[1/m\] (+ = left).
     kappa: f64,
-    /// Signed cant of the circular curve [m] (sign of the curvature).
+    /// Signed cant of the circular curve \[m\] (sign of the curvature).
     cant: f64,
     speed: f64,
     entry: f64,
@@ -444,17 +444,17 @@ impl TrackLayout {
         })
     }
 
-    /// Total length: entry + 2 transitions + circular curve + exit [m].
+    /// Total length: entry + 2 transitions + circular curve + exit \[m\].
     pub fn total_length(&self) -> f64 {
         self.entry + 2.0 * self.transition + self.curve + self.exit
     }
 
-    /// Constant vehicle speed of the type curve [m/s].
+    /// Constant vehicle speed of the type curve \[m/s\].
     pub fn speed(&self) -> f64 {
         self.speed
     }
 
-    /// Section boundaries `[s1, s2, s3, s4]` [m]: end of entry, start of the circular curve,
+    /// Section boundaries `\[s1, s2, s3, s4\]` \[m\]: end of entry, start of the circular curve,
     /// end of the circular curve, start of the exit.
     pub fn boundaries(&self) -> [f64; 4] {
         let s1 = self.entry;
@@ -492,31 +492,31 @@ impl TrackLayout {
         }
     }
 
-    /// Curvature of the track centre line at `s` [1/m], positive for a left curve: 0 on the
+    /// Curvature of the track centre line at `s` \[1/m\], positive for a left curve: 0 on the
     /// straights, linear in the clothoids, `±1/R` in the circular curve.
     pub fn curvature(&self, s: f64) -> f64 {
         self.kappa * self.ramp(s)
     }
 
-    /// Signed cant (rail height difference) at `s` [m]: linear run-up in the transitions,
+    /// Signed cant (rail height difference) at `s` \[m\]: linear run-up in the transitions,
     /// sign of the curvature (positive = right rail higher, as in a left curve).
     pub fn cant(&self, s: f64) -> f64 {
         self.cant * self.ramp(s)
     }
 
-    /// Signed cant angle `φ = asin(cant(s)/RAIL_SPACING)` [rad], sign of the curvature
+    /// Signed cant angle `φ = asin(cant(s)/RAIL_SPACING)` \[rad\], sign of the curvature
     /// (positive raises the right rail, the outer rail of a left curve).
     pub fn cant_angle(&self, s: f64) -> f64 {
         math::asin(self.cant(s) / RAIL_SPACING)
     }
 
     /// Track roll about `+x` in the sense of docs/conventions.md (positive lifts the left
-    /// rail) [rad]: `−cant_angle(s)`.
+    /// rail) \[rad\]: `−cant_angle(s)`.
     pub fn track_roll(&self, s: f64) -> f64 {
         -self.cant_angle(s)
     }
 
-    /// Heading of the track centre line at `s` [rad], the integral of the curvature from
+    /// Heading of the track centre line at `s` \[rad\], the integral of the curvature from
     /// `s = 0` (positive turns left).
     pub fn heading(&self, s: f64) -> f64 {
         let [s1, s2, _, s4] = self.boundaries();
@@ -537,7 +537,7 @@ impl TrackLayout {
         }
     }
 
-    /// Cant deficiency in the circular curve at `speed` [m/s], in metres of rail height:
+    /// Cant deficiency in the circular curve at `speed` \[m/s\], in metres of rail height:
     /// `e_d = V²·RAIL_SPACING/(g·R) − cant` with `g` = [`GRAVITY`] = 9.81 m/s² (positive =
     /// deficiency, negative = excess; independent of the curve direction; `−cant` on straight
     /// track, i.e. 0).
@@ -545,7 +545,7 @@ impl TrackLayout {
         speed * speed * RAIL_SPACING * math::abs(self.kappa) / GRAVITY - math::abs(self.cant)
     }
 
-    /// Uncompensated lateral acceleration at `s` at the layout speed [m/s²]:
+    /// Uncompensated lateral acceleration at `s` at the layout speed \[m/s²\]:
     /// `a_u = V²·κ(s) − g·sin φ(s)` (signed like the curvature; equals
     /// `g·e_d/RAIL_SPACING` in the circular curve).
     pub fn uncompensated_lateral_acceleration(&self, s: f64) -> f64 {
@@ -564,24 +564,24 @@ impl TrackLayout {
 /// This is the parameter container; the simulation model decides how it uses it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackFlexibility {
-    /// Rail–track lateral stiffness [N/m].
+    /// Rail–track lateral stiffness \[N/m\].
     pub kyrt: f64,
-    /// Rail–track lateral damping [N·s/m].
+    /// Rail–track lateral damping \[N·s/m\].
     pub cyrt: f64,
-    /// Rail–track vertical stiffness [N/m].
+    /// Rail–track vertical stiffness \[N/m\].
     pub kzrt: f64,
-    /// Rail–track vertical damping [N·s/m].
+    /// Rail–track vertical damping \[N·s/m\].
     pub czrt: f64,
-    /// Track–ground lateral stiffness [N/m].
+    /// Track–ground lateral stiffness \[N/m\].
     pub kytg: f64,
-    /// Track–ground lateral damping [N·s/m].
+    /// Track–ground lateral damping \[N·s/m\].
     pub cytg: f64,
 }
 
 impl Default for TrackFlexibility {
     /// Typical ballasted-track values as used in GENSYS-based KTH studies: kyrt = 43 MN/m,
     /// cyrt = 240 kN·s/m, kzrt = 1200 MN/m, czrt = 250 kN·s/m, kytg = 37.7 MN/m,
-    /// cytg = 120 kN·s/m [UNVERIFIED, memory; no public source checked].
+    /// cytg = 120 kN·s/m \[UNVERIFIED, memory; no public source checked\].
     fn default() -> Self {
         TrackFlexibility {
             kyrt: 43.0e6,
@@ -660,12 +660,12 @@ pub enum IrregularityKind {
     Level,
 }
 
-/// ERRI B176 constant `Ω_r` [rad/m] (reference.md §10).
+/// ERRI B176 constant `Ω_r` \[rad/m\] (reference.md §10).
 pub const ERRI_OMEGA_R: f64 = 0.0206;
-/// ERRI B176 constant `Ω_c` [rad/m] (reference.md §10).
+/// ERRI B176 constant `Ω_c` \[rad/m\] (reference.md §10).
 pub const ERRI_OMEGA_C: f64 = 0.8246;
 
-/// ERRI B176 constant `A` [m·rad] of a level and component (reference.md §10 table): low
+/// ERRI B176 constant `A` \[m·rad\] of a level and component (reference.md §10 table): low
 /// `A_a = 2.119e-7`, `A_v = 4.032e-7`; high `A_a = 6.125e-7`, `A_v = 10.80e-7`; 0 for
 /// [`IrregularityLevel::None`].
 pub fn erri_constant(level: IrregularityLevel, kind: IrregularityKind) -> f64 {
@@ -688,18 +688,18 @@ pub fn erri_psd(level: IrregularityLevel, kind: IrregularityKind, omega: f64) ->
     a * wc2 / ((w2 + wr2) * (w2 + wc2))
 }
 
-/// The same PSD over cyclic spatial frequency `f` [cycles/m]: `S_f(f) = 2π S_Ω(2πf)`
+/// The same PSD over cyclic spatial frequency `f` \[cycles/m\]: `S_f(f) = 2π S_Ω(2πf)`
 /// in m²/(cycle/m) (reference.md §10).
 pub fn erri_psd_cyclic(level: IrregularityLevel, kind: IrregularityKind, f: f64) -> f64 {
     2.0 * math::PI * erri_psd(level, kind, 2.0 * math::PI * f)
 }
 
-/// Wavelength band `[min, max]` [m] of a synthesized realisation.
+/// Wavelength band `\[min, max\]` \[m\] of a synthesized realisation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WavelengthBand {
-    /// Shortest wavelength [m].
+    /// Shortest wavelength \[m\].
     pub min: f64,
-    /// Longest wavelength [m].
+    /// Longest wavelength \[m\].
     pub max: f64,
 }
 
@@ -714,7 +714,7 @@ impl Default for WavelengthBand {
     }
 }
 
-/// Default sample spacing of a synthesized realisation [m] (Nyquist: `ds < λ_min / 2`).
+/// Default sample spacing of a synthesized realisation \[m\] (Nyquist: `ds < λ_min / 2`).
 pub const DEFAULT_SAMPLE_SPACING: f64 = 0.25;
 
 /// Largest number of samples [`Irregularity::synthesize`] accepts.
@@ -754,7 +754,7 @@ impl SplitMix64 {
 }
 
 /// Track irregularities along the track: lateral alignment (positive to the left) and
-/// vertical level (positive up) [m] at strictly increasing distances [m].
+/// vertical level (positive up) \[m\] at strictly increasing distances \[m\].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Irregularity {
     distance: Vec<f64>,
@@ -892,12 +892,18 @@ impl Irregularity {
                 })
                 .collect();
             let mut out = Vec::with_capacity(m + 1);
-            for k in 0..m as u64 {
+            // Table index of harmonic j at sample k: (j·k) mod M, advanced incrementally
+            // (j < M/2, so one conditional subtraction keeps it in range).
+            let mut index: Vec<usize> = vec![0; harmonics.len()];
+            for _k in 0..m {
                 let mut sum = 0.0;
-                for &(j, ac, asn) in &harmonics {
-                    let i = ((j * k) % m as u64) as usize;
+                for (&(j, ac, asn), i) in harmonics.iter().zip(index.iter_mut()) {
                     // cos(φ + θ) = cos φ cos θ − sin φ sin θ
-                    sum += ac * cos_t[i] - asn * sin_t[i];
+                    sum += ac * cos_t[*i] - asn * sin_t[*i];
+                    *i += j as usize;
+                    if *i >= m {
+                        *i -= m;
+                    }
                 }
                 out.push(sum);
             }
@@ -914,8 +920,8 @@ impl Irregularity {
         })
     }
 
-    /// Read a measured irregularity file: three columns per data line, distance [m], lateral
-    /// alignment [mm] (positive to the left), vertical level [mm] (positive up), separated by
+    /// Read a measured irregularity file: three columns per data line, distance \[m\], lateral
+    /// alignment \[mm\] (positive to the left), vertical level \[mm\] (positive up), separated by
     /// whitespace and/or commas; `#` starts a comment (whole line or trailing); blank lines are
     /// skipped. At least two data lines; distance strictly increasing. Values are converted
     /// to m.
@@ -1020,17 +1026,17 @@ impl Irregularity {
         out
     }
 
-    /// Distances of the samples [m] (strictly increasing).
+    /// Distances of the samples \[m\] (strictly increasing).
     pub fn distance(&self) -> &[f64] {
         &self.distance
     }
 
-    /// Lateral alignment at the samples [m], positive to the left.
+    /// Lateral alignment at the samples \[m\], positive to the left.
     pub fn lateral(&self) -> &[f64] {
         &self.lateral
     }
 
-    /// Vertical level at the samples [m], positive up.
+    /// Vertical level at the samples \[m\], positive up.
     pub fn vertical(&self) -> &[f64] {
         &self.vertical
     }
@@ -1045,7 +1051,7 @@ impl Irregularity {
         self.distance.is_empty()
     }
 
-    /// `(lateral, vertical)` [m] at distance `s` by linear interpolation between the samples;
+    /// `(lateral, vertical)` \[m\] at distance `s` by linear interpolation between the samples;
     /// before the first / after the last sample the end values are held.
     pub fn at(&self, s: f64) -> (f64, f64) {
         let d = &self.distance;
