@@ -438,6 +438,8 @@ fn synthesis_argument_errors() {
         max: 5.0,
     };
     assert!(Irregularity::synthesize(Low, 100.0, 0.25, 1, inverted).is_err());
+    // Too many samples (cost ∝ length²) is refused before any work.
+    assert!(Irregularity::synthesize(Low, 30_000.0, 0.25, 1, band).is_err());
     // Non-multiple length: grid covers ≥ length.
     let irr = Irregularity::synthesize(Low, 100.1, 0.25, 1, band).unwrap();
     assert!(*irr.distance().last().unwrap() >= 100.1);

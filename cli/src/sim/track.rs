@@ -717,8 +717,10 @@ impl Default for WavelengthBand {
 /// Default sample spacing of a synthesized realisation \[m\] (Nyquist: `ds < λ_min / 2`).
 pub const DEFAULT_SAMPLE_SPACING: f64 = 0.25;
 
-/// Largest number of samples [`Irregularity::synthesize`] accepts.
-pub const MAX_SAMPLES: usize = 20_000_000;
+/// Largest number of samples [`Irregularity::synthesize`] accepts (25 km at 0.25 m). The cost
+/// grows with the square of the length (samples × harmonics): 5 km at 0.25 m takes ≈ 0.5 s in a
+/// release build, the limit ≈ 12 s.
+pub const MAX_SAMPLES: usize = 100_000;
 
 /// Stream key of the lateral phases (ASCII "lateral\0").
 const STREAM_LATERAL: u64 = 0x6C61_7465_7261_6C00;
