@@ -3,14 +3,15 @@
 //!
 //! Pipeline of [`load_profile`] (docs/cli.md, "Profile loading"):
 //! 1. [`formats::read_profile`] (mm, OUR profile frame, docs/conventions.md);
-//! 2. [`formats::function_section_tol`] with [`BACKSTEP_TOL_MM`] = 0.02 mm — anything dropped is
+//! 2. [`formats::function_section_tol`] with [`BACKSTEP_TOL_MM`] = 0.02 mm for rails and
+//!    [`WHEEL_BACKSTEP_TOL_MM`] = 0.7 mm for wheels (flange-tip gauge jumps) — anything dropped is
 //!    reported on stderr with its counts (never silently);
 //! 3. mm → m and the core [`Profile`] (errors name the file);
 //! 4. optional smoothing by the Reinsch smoothing spline ([`Profile::smoothed`]) with the cut-off
 //!    wavelength `--smooth MM`; default 0 (none) for SIMPACK and plain files, 2 mm for MiniProf
 //!    (measured) files ([`MINIPROF_DEFAULT_SMOOTH_MM`]);
 //! 5. wheels only: uniform resampling every 0.05 mm ([`WHEEL_RESAMPLE_STEP`]) on a grid aligned
-//!    to multiples of 0.05 mm, so that the contact scan step (0.25 mm) is a whole number of knots
+//!    to multiples of 0.05 mm, so that the contact scan step (0.5 mm) is a whole number of knots
 //!    and the fast knot-stride path of the contact search is used.
 
 use std::path::Path;
@@ -32,8 +33,14 @@ pub type CliProfile = Profile<CAPACITY>;
 /// Mounted rail type of the command-line tool.
 pub type CliRail = MountedRail<CAPACITY>;
 
-/// Backstep tolerance of the functional-section step \[mm\] (MiniProf measurement noise).
+/// Backstep tolerance of the functional-section step \[mm\] for rails (MiniProf measurement
+/// noise).
 pub const BACKSTEP_TOL_MM: f64 = 0.02;
+/// Backstep tolerance for wheels \[mm\]: MiniProf wheel gauges jump back by 0.3–0.6 mm at the
+/// nearly flat flange tip (DOS files Car7216, Car7422); with 0.02 mm the section would end there
+/// and lose the tip, so Sd/Sh/qR could not be measured. Dropping those few points keeps the tip;
+/// the Windows files' measures are unchanged (docs/cli.md).
+pub const WHEEL_BACKSTEP_TOL_MM: f64 = 0.7;
 /// Default smoothing cut-off wavelength for MiniProf (measured) files \[mm\].
 pub const MINIPROF_DEFAULT_SMOOTH_MM: f64 = 2.0;
 /// Uniform knot spacing of loaded wheel profiles \[m\] (divides the 0.25 mm contact scan step).
@@ -95,7 +102,11 @@ pub fn load_profile(path: &Path, kind: Option<ProfileKind>, opts: &LoadOptions) 
     let data = formats::read_profile(path, kind)?;
     let name = path.display().to_string();
     let mut warnings: Vec<String> = data.warnings().map(str::to_string).collect();
-    let (section_mm, trim) = formats::function_section_tol(&data, BACKSTEP_TOL_MM)?;
+    let tol = match data.kind {
+        ProfileKind::Wheel => WHEEL_BACKSTEP_TOL_MM,
+        ProfileKind::Rail => BACKSTEP_TOL_MM,
+    };
+    let (section_mm, trim) = formats::function_section_tol(&data, tol)?;
     if trimmed(&trim) > 0 {
         warnings.push(format!(
             "functional section keeps {} of {} points (dropped {} before, {} after, {} duplicates, {} backsteps <= {} mm)",
@@ -105,7 +116,7 @@ pub fn load_profile(path: &Path, kind: Option<ProfileKind>, opts: &LoadOptions) 
             trim.dropped_after,
             trim.duplicates,
             trim.backsteps,
-            BACKSTEP_TOL_MM
+            tol
         ));
     }
     let pts: Vec<(f64, f64)> = section_mm

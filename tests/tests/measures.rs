@@ -22,3 +22,35 @@ fn new_s1002_measures() {
         assert!((a - b).abs() < 1e-6, "{q:?} vs {m:?}");
     }
 }
+
+/// DOS-style MiniProf wheels: their Sd/Sh/qR header is a template, but Sh can be checked against
+/// the flange height the reader takes directly from the raw points (max Y − Y at the taperline,
+/// metadata `wearcore.flange_height_mm`), independent of the spline, smoothing and measure search.
+#[test]
+fn dos_miniprof_wheels_are_measurable() {
+    use wearcore_cli::setup;
+    for name in [
+        "Car7216_0001r.whl",
+        "Car7358_0001r.whl",
+        "Car7422_0001r.whl",
+        "Car7813_0001r.whl",
+        "avg_wheel.whl",
+    ] {
+        let path = wearcore_tests::reference(&format!("profiles/measured/{name}"));
+        let l = setup::load_profile(&path, None, &setup::LoadOptions::default()).unwrap();
+        let p = &l.profile;
+        let m = wheel_measures(|y| p.height(y).unwrap_or(f64::NAN), p.y_min(), p.y_max())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let raw = l.data.meta_f64("wearcore.flange_height_mm").unwrap();
+        // 2 mm smoothing rounds the tip slightly: Sh within 0.15 mm of the raw maximum.
+        assert!(
+            (m.sh * 1e3 - raw).abs() < 0.15,
+            "{name}: Sh {} vs raw {raw}",
+            m.sh * 1e3
+        );
+        assert!(
+            m.sd > 0.020 && m.sd < 0.040 && m.qr > 0.004 && m.qr < 0.015,
+            "{name}: {m:?}"
+        );
+    }
+}
