@@ -223,27 +223,183 @@ fn contact_table_between_grid_points() {
 }
 
 #[test]
-#[ignore]
-fn dbg_worst() {
+fn contact_table_mirror_symmetry_and_range() {
     let tab = contact_table();
-    let ys: Vec<f64> = (0..2400).map(|i| -12e-3 + (i as f64 + 0.5) * 0.01e-3).collect();
-    let core = core_solves(&ys);
-    for (y, c) in ys.iter().zip(&core) {
-        let s = tab.lookup(*y);
+    let mut st = 7u64;
+    let mut dev = 0.0f64;
+    for _ in 0..400 {
+        let y = (rng(&mut st) - 0.5) * 24e-3;
+        let (a, b) = (tab.lookup(y), tab.lookup(-y));
+        assert!((a.roll + b.roll).abs() < 1e-8, "roll at {y}");
+        assert!((a.height - b.height).abs() < 1e-9);
+        assert!((a.delta_r + b.delta_r).abs() < 1e-8);
         for k in 0..2 {
-            let p = s.wheels[k].main().unwrap();
-            let q = c.wheels[k].main_rigid().unwrap();
-            if (p.rolling_radius - q.rolling_radius).abs() > 2e-6 || (s.roll - c.roll).abs() > 2e-5 {
-                let tp: Vec<String> = s.wheels[k].points().iter().map(|p| format!("{:.2}/{:.4}", p.y_wheel*1e3, p.gap*1e3)).collect();
-                let cp: Vec<String> = c.wheels[k].rigid.iter().map(|p| format!("{:.2}/{:.4}", p.y_wheel*1e3, p.penetration*1e3)).collect();
-                eprintln!("y {:.3} k {k} droll {:.2e} dr {:.3e} tab {tp:?} core {cp:?}", y*1e3, s.roll-c.roll, p.rolling_radius-q.rolling_radius);
+            let (p, q) = (a.wheels[k].points(), b.wheels[1 - k].points());
+            assert_eq!(p.len(), q.len(), "point count at y = {y}");
+            for (p, q) in p.iter().zip(q) {
+                for (u, v) in [
+                    (p.y_wheel, q.y_wheel),
+                    (p.y_rail, q.y_rail),
+                    (p.angle, q.angle),
+                    (p.rolling_radius, q.rolling_radius),
+                    (p.gap, q.gap),
+                ] {
+                    dev = dev.max((u - v).abs());
+                }
             }
         }
     }
+    // The core is mirror-symmetric to its solver tolerance (independent warm starts of the
+    // left-to-right sweep at y and −y).
+    eprintln!("mirror symmetry: max deviation {dev:.2e}");
+    assert!(dev < 1e-6);
+    // Clamped beyond the table, flagged.
     let grid = tab.params().grid;
-    let g = (0..tab.len()).map(|i| grid.at(i)).collect::<Vec<_>>();
-    for (y, c) in g.iter().zip(core_solves(&g)) {
-        let s = tab.lookup(*y);
-        if (s.delta_r - c.delta_r().unwrap()).abs() > 1e-12 { eprintln!("dr at {:.2}: {} vs {}", y*1e3, s.delta_r, c.delta_r().unwrap()); }
+    let end = tab.lookup(grid.at(tab.len() - 1));
+    let out = tab.lookup(20e-3);
+    assert!(out.out_of_range && !end.out_of_range);
+    assert_eq!((out.roll, out.wheels), (end.roll, end.wheels));
+    assert!(tab.lookup(-20e-3).out_of_range);
+}
+
+/// Left wheel: a contact on the flange side of the wheel (y_wheel < −25 mm: flange root/flange).
+fn is_flange(y_wheel: f64) -> bool {
+    y_wheel < -25e-3
+}
+
+#[test]
+fn flange_contact_appears_where_the_core_finds_it_and_does_not_flicker() {
+    let tab = contact_table();
+    let sep = tab.detection_separation();
+    let grid = tab.params().grid;
+    let ys: Vec<f64> = (0..tab.len()).map(|i| grid.at(i)).filter(|y| *y >= 0.0).collect();
+    let core = core_solves(&ys);
+    let first_core = ys
+        .iter()
+        .zip(&core)
+        .find(|(_, c)| c.wheels[0].rigid.iter().any(|p| is_flange(p.y_wheel)))
+        .map(|(y, _)| *y)
+        .unwrap();
+    let first_tab = ys
+        .iter()
+        .find(|&&y| tab.lookup(y).wheels[0].active(sep).any(|p| is_flange(p.y_wheel)))
+        .copied()
+        .unwrap();
+    eprintln!("flange-side contact first at y = {:.2} mm (core), {:.2} mm (table)", first_core * 1e3, first_tab * 1e3);
+    assert_eq!(first_core, first_tab);
+    // Fine sweep 0 … 12 mm, 50 kN: the flange-side load share is continuous and switches on once.
+    let (mut prev, mut max_jump, mut switches) = (0.0f64, 0.0f64, 0);
+    let mut on = false;
+    let mut first_loaded = None;
+    for j in 0..=2400 {
+        let y = j as f64 * 0.005e-3;
+        let w = tab.lookup(y).wheels[0];
+        let sp = split_load(&w, 50e3, LoadBasis::Normal).unwrap();
+        let flange: f64 = w
+            .points()
+            .iter()
+            .zip(sp.loads())
+            .filter(|(p, _)| is_flange(p.y_wheel))
+            .map(|(_, l)| *l)
+            .sum::<f64>()
+            / 50e3;
+        let now = flange > 0.0;
+        if now != on {
+            switches += 1;
+            on = now;
+            first_loaded.get_or_insert(y);
+        }
+        max_jump = max_jump.max((flange - prev).abs());
+        prev = flange;
     }
+    eprintln!(
+        "flange load share: loaded from y = {:.3} mm, {switches} switch(es), largest change per 5 µm step {:.4}",
+        first_loaded.unwrap() * 1e3,
+        max_jump
+    );
+    assert_eq!(switches, 1, "flange contact flickers");
+    assert!(max_jump < if RELEASE { 0.02 } else { 0.05 });
+    assert!(prev > 0.99, "flange carries the load at 12 mm");
+}
+
+#[test]
+fn load_split_single_contact_is_hertz() {
+    let tab = contact_table();
+    let g = geo();
+    let (m, lim) = (g.params.material, g.params.hertz_limits);
+    let w = tab.lookup(1.0e-3).wheels[0];
+    assert_eq!(w.points().len(), 1);
+    let p = w.points()[0];
+    for n in [1e3, 50e3, 150e3] {
+        let sp = split_load(&w, n, LoadBasis::Normal).unwrap();
+        let cg = p.angle.cos();
+        let dh = hertz::approach_for(cg / (2.0 * p.rolling_radius), 0.5 * (p.curv_wheel - p.curv_rail), n, &m, &lim).unwrap();
+        assert!((sp.approach * cg - dh).abs() < 1e-9 * dh);
+        assert!((sp.loads()[0] - n).abs() < 1e-9 * n);
+        let sv = split_load(&w, n, LoadBasis::Vertical).unwrap();
+        assert!((sv.loads()[0] * cg - n).abs() < 1e-9 * n);
+    }
+    // Semi-axes scale as N^{1/3}.
+    let h = hertz::solve(p.angle.cos() / (2.0 * p.rolling_radius), 0.5 * (p.curv_wheel - p.curv_rail), 8e3, &m, &lim).unwrap();
+    assert!((p.hertz_a1 * 20.0 - h.a).abs() < 1e-12 && (p.hertz_b1 * 20.0 - h.b).abs() < 1e-12);
+    // Two-point helper: equal contacts, equal gaps share equally; a gap beyond δ carries nothing.
+    let (d, l) = hertz_load_split(&[0.0, 0.0], &[1.0, 1.0], &[1e-7, 1e-7], 2e3, LoadBasis::Normal).unwrap();
+    assert!((l[0] - 1e3).abs() < 1e-9 && (l[1] - 1e3).abs() < 1e-9);
+    assert!((d - 1e-7 * 1e3f64.powf(2.0 / 3.0)).abs() < 1e-15);
+    let (d, l) = hertz_load_split(&[0.0, 1.0], &[1.0, 1.0], &[1e-7, 1e-7], 2e3, LoadBasis::Normal).unwrap();
+    assert!(l[1] == 0.0 && d < 1.0);
+}
+
+#[test]
+fn load_split_vs_core_winkler() {
+    // Tread / flange-root two-point contact of the left wheel (S1002 / UIC60 1:40, 50 kN). Where
+    // the gap between the two rigid points stays below δ the core's Winkler layer makes one wide
+    // patch; the comparable quantity is the load-weighted lateral position of the contact
+    // (Winkler: the patch centroids; table: the Hertz split over the rigid points) and δ.
+    let tab = contact_table();
+    let g = geo();
+    let mut work = Box::new(ContactWork::<1024, 1024>::new());
+    let load = 50e3;
+    let (mut worst_pos, mut worst_delta) = (0.0f64, 0.0f64);
+    for y in [4.0e-3, 4.6e-3, 4.8e-3, 5.0e-3, 5.2e-3, 5.4e-3, 6.0e-3] {
+        let w = tab.lookup(y).wheels[0];
+        let sp = split_load(&w, load, LoadBasis::Normal).unwrap();
+        let c = g.solve(y, [load, load], 0.0, &mut work).unwrap();
+        let fl = &c.wheels[0].flexible;
+        let core_pos: f64 = fl.iter().map(|p| p.load * p.y_wheel).sum::<f64>() / load;
+        let tab_pos: f64 = w.points().iter().zip(sp.loads()).map(|(p, l)| l * p.y_wheel).sum::<f64>() / load;
+        let flange_share: f64 = w
+            .points()
+            .iter()
+            .zip(sp.loads())
+            .filter(|(p, _)| is_flange(p.y_wheel))
+            .map(|(_, l)| *l)
+            .sum::<f64>()
+            / load;
+        eprintln!(
+            "y = {:.1} mm: table {} point(s), flange-root share {:.3}, mean y_wheel {:.2} mm, δ {:.4} mm; core Winkler {} patch(es), mean y_wheel {:.2} mm, δ {:.4} mm",
+            y * 1e3,
+            w.points().len(),
+            flange_share,
+            tab_pos * 1e3,
+            sp.approach * 1e3,
+            fl.len(),
+            core_pos * 1e3,
+            c.wheels[0].approach * 1e3
+        );
+        worst_pos = worst_pos.max((tab_pos - core_pos).abs());
+        worst_delta = worst_delta.max((sp.approach / c.wheels[0].approach - 1.0).abs());
+        // Each Hertz contact carries the Hertz load of its own normal approach.
+        for (p, l) in w.points().iter().zip(sp.loads()) {
+            let d = (sp.approach - p.gap) * p.angle.cos();
+            if *l > 0.0 {
+                assert!((p.hertz_delta1 * l.powf(2.0 / 3.0) - d).abs() < 1e-9 * d);
+            } else {
+                assert!(d <= 0.0);
+            }
+        }
+    }
+    eprintln!("table (Hertz) vs core (Winkler): mean position within {:.2} mm, δ within {:.1} %", worst_pos * 1e3, worst_delta * 100.0);
+    assert!(worst_pos < 1.5e-3);
+    assert!(worst_delta < 0.2);
 }
