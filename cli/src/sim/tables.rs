@@ -221,8 +221,10 @@ pub struct ContactState {
     pub roll: f64,
     /// Axle height relative to `r0` above the top of rail [m].
     pub height: f64,
-    /// `Δr = r_left − r_right` of the main contacts, interpolated from the grid [m] (NaN where a
-    /// wheel is lifted at a neighbouring grid point).
+    /// `Δr = r_left − r_right` of the main contacts, interpolated linearly from the grid [m] (NaN
+    /// where a wheel is lifted at a neighbouring grid point). It is continuous across a contact
+    /// jump (spread over one step); the difference of the rolling radii of the two wheels'
+    /// [`WheelState::main`] points jumps where the rigid contact jumps.
     pub delta_r: f64,
     /// `true` if the requested `y` lay outside the grid (the state of the nearest end is returned).
     pub out_of_range: bool,
@@ -651,7 +653,8 @@ impl Default for CreepGrid {
 }
 
 impl CreepGrid {
-    /// A coarse grid for tests in debug builds (about 1/8 of the default's nodes).
+    /// A coarse grid for tests in debug builds (7 × 17 × 7 × 13 nodes, 1/24 of the default;
+    /// about 3 times the default's interpolation error).
     pub fn coarse() -> Self {
         Self {
             n_g: 7,
@@ -783,9 +786,8 @@ impl CreepTable {
                 .enumerate()
                 .map(|(c, out)| {
                     s.spawn(move || -> Result<()> {
-                        let mut fs = Box::new(
-                            Fastsim::<NX, NY>::new().map_err(|e| anyhow!("{e}"))?,
-                        );
+                        let mut fs =
+                            Box::new(Fastsim::<NX, NY>::new().map_err(|e| anyhow!("{e}"))?);
                         for (off, slot) in out.iter_mut().enumerate() {
                             let idx = c * per_g * chunk_g + off;
                             *slot = Self::node::<NX, NY>(&mut fs, grid, idx)?;
@@ -886,8 +888,7 @@ impl CreepTable {
         } else {
             1.0
         };
-        let lg = (math::ln(g) - math::ln(gr.g_min))
-            / (math::ln(gr.g_max) - math::ln(gr.g_min));
+        let lg = (math::ln(g) - math::ln(gr.g_min)) / (math::ln(gr.g_max) - math::ln(gr.g_min));
         let frac = |x: f64, n: usize| -> (usize, f64) {
             let f = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
             let i = (math::floor(f) as usize).min(n - 2);
