@@ -377,19 +377,27 @@ impl ContactTable {
         for (k, w) in wheels.iter_mut().enumerate() {
             let (p0, p1, links) = (&r0.points[k], &r1.points[k], &r0.links[k]);
             let mut linked_to = [false; TABLE_POINTS];
-            let mut list: Vec<TablePoint> = Vec::with_capacity(STATE_POINTS);
+            // Fixed-size scratch: no allocation per lookup.
+            let mut list = [TablePoint::default(); STATE_POINTS];
+            let mut cnt = 0usize;
+            let mut add = |p: TablePoint| {
+                if let Some(slot) = list.get_mut(cnt) {
+                    *slot = p;
+                    cnt += 1;
+                }
+            };
             for (j, p) in p0.iter().enumerate() {
                 match links.get(j).copied().flatten() {
                     Some(m) => {
                         if let Some(slot) = linked_to.get_mut(m) {
                             *slot = true;
                         }
-                        list.push(TablePoint::lerp(p, &p1[m], l));
+                        add(TablePoint::lerp(p, &p1[m], l));
                     }
                     None => {
                         let mut q = *p;
                         q.gap = lin(p.gap, sep);
-                        list.push(q);
+                        add(q);
                     }
                 }
             }
@@ -397,15 +405,18 @@ impl ContactTable {
                 if !linked_to[m] {
                     let mut p = *q;
                     p.gap = lin(sep, q.gap);
-                    list.push(p);
+                    add(p);
                 }
             }
+            let list = &mut list[..cnt];
             let gmin = list.iter().map(|p| p.gap).fold(f64::INFINITY, f64::min);
-            list.retain(|p| p.gap - gmin < sep);
-            list.sort_by(|a, b| a.y_wheel.total_cmp(&b.y_wheel));
-            for mut p in list {
-                p.gap = (p.gap - gmin).max(0.0);
-                w.push(p);
+            list.sort_unstable_by(|a, b| a.y_wheel.total_cmp(&b.y_wheel));
+            for p in list.iter() {
+                if p.gap - gmin < sep {
+                    let mut p = *p;
+                    p.gap = (p.gap - gmin).max(0.0);
+                    w.push(p);
+                }
             }
         }
         ContactState {
