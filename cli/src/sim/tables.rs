@@ -52,9 +52,11 @@
 //! a full table dimension (no "effective lateral creepage" approximation). Linear theory reads
 //! `Fx/(μN) = −ξ'`, `Fy/(μN) = −η' − φ'`.
 //!
-//! The normalised creepage `u = (ξ', η', φ')` is tabulated in spherical coordinates:
-//! magnitude `ρ = |u|` through `t = ρ/(ρ + ρ0) ∈ [0, 1]` (t = 1 is the full-slip limit, computed
-//! with `ρ = 10⁶`), direction `u/ρ = (cos β cos α, cos β sin α, sin β)`. The exact symmetries of
+//! The weighted normalised creepage `u = (ξ', η', w(g)φ')`, `w(g) = κ√(1 + (b/a)²)`
+//! ([`CreepGrid::spin_weight`] κ = 1: spin dominates the slip of laterally slender ellipses, and
+//! the weight keeps the direction dependence as smooth there as for round ones) is tabulated in
+//! spherical coordinates: magnitude `ρ = |u|` through `t = ρ/(ρ + ρ0) ∈ [0, 1]` (t = 1 is the
+//! full-slip limit, computed with `ρ = 10⁶`), direction `u/ρ = (cos β cos α, cos β sin α, sin β)`. The exact symmetries of
 //! FASTSIM, `F(−u) = −F(u)` and `F(ξ', −η', −φ') = (Fx, −Fy, −Mz)`, reduce the directions to
 //! `α ∈ [0, π/2]`, `β ∈ [−π/2, π/2]`. The first t-node stores the small-creepage slope `dF/dt`
 //! at `t = 0` (FASTSIM at `ρ = 10⁻⁶`), so that on `[0, t1]` the interpolant
@@ -875,7 +877,8 @@ impl CreepTable {
     }
 
     /// Normalised lookup: `[Fx/(μN), Fy/(μN), Mz/(μNc)]` at ellipse ratio `g = a/b` and
-    /// normalised creepages `u = (ξ', η', φ')`; the flag reports a clamped `g`.
+    /// normalised creepages `u = (ξ', η', φ')` (finite; [`Self::lookup`] checks its inputs); the
+    /// flag reports a clamped `g`.
     pub fn lookup_normalised(&self, g: f64, u: [f64; 3]) -> ([f64; 3], bool) {
         // Symmetries: F(−u) = −F(u); F(ξ', −η', −φ') = (Fx, −Fy, −Mz).
         let mut u = u;
