@@ -865,6 +865,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         let (w, rail) = self.profiles(side);
         let mut wc = Cursor::new(w);
         let mut rc = Cursor::new(&rail.profile);
+        let mut converged = false;
         for _ in 0..8 {
             let Some(e) = self.gap_with(pose, rail, &mut wc, &mut rc, t) else {
                 break;
@@ -877,9 +878,44 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             }
             let next = (t - e.dgap / e.d2gap).clamp(s[0], s[2]);
             if math::abs(next - t) < 1e-13 {
+                converged = true;
                 break;
             }
             t = next;
+        }
+        if !converged {
+            // Newton failed (non-convex spot of a rough profile, or it left the bracket): the
+            // bracket [s0, s2] holds a minimum not above g(s1); golden-section search finds it
+            // to well below a nanometre.
+            let f = |x: f64, wc: &mut Cursor<'_, N>, rc: &mut Cursor<'_, N>| {
+                self.gap_with(pose, rail, wc, rc, x)
+                    .map_or(f64::INFINITY, |e| e.gap)
+            };
+            let gr = 0.5 * (math::sqrt(5.0) - 1.0);
+            let (mut a, mut b) = (s[0], s[2]);
+            let mut c = b - gr * (b - a);
+            let mut d = a + gr * (b - a);
+            let (mut fc, mut fd) = (f(c, &mut wc, &mut rc), f(d, &mut wc, &mut rc));
+            for _ in 0..40 {
+                if fc < fd {
+                    b = d;
+                    d = c;
+                    fd = fc;
+                    c = b - gr * (b - a);
+                    fc = f(c, &mut wc, &mut rc);
+                } else {
+                    a = c;
+                    c = d;
+                    fc = fd;
+                    d = a + gr * (b - a);
+                    fd = f(d, &mut wc, &mut rc);
+                }
+            }
+            let x = 0.5 * (a + b);
+            let fx = f(x, &mut wc, &mut rc);
+            if fx < best.gap {
+                best = Candidate { s: x, gap: fx };
+            }
         }
         best
     }
