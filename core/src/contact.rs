@@ -1287,19 +1287,26 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         let h = pose.h;
         let mut cap = 1.25 * hz.approach / cg.max(0.05) + 0.2e-6;
         let mut grow = 0;
-        loop {
+        let f_cap = loop {
             self.sample_fine(side, pose, h, cap, scan);
-            if force(cap, scan).0 >= load {
-                break;
+            let f = force(cap, scan).0;
+            if f >= load {
+                break f;
             }
             cap *= 1.5;
             grow += 1;
             if grow > 40 {
                 return Err(ContactError::NoConvergence);
             }
-        }
+        };
         let (mut lo, mut hi) = (0.0f64, cap);
-        let mut delta = (hz.approach / cg.max(0.05)).min(0.5 * cap);
+        // Start from the paraboloid scaling F ∝ δ² through the bracket end: exact for a single
+        // Hertzian contact, close otherwise, so Newton needs two or three steps.
+        let mut delta = if f_cap > 0.0 {
+            cap * math::sqrt(load / f_cap)
+        } else {
+            0.5 * cap
+        };
         for _ in 0..100 {
             let (f, df) = force(delta, scan);
             let r = f - load;

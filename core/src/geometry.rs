@@ -68,20 +68,28 @@ pub fn sweep<const N: usize, const C: usize, const F: usize>(
     mut row: impl FnMut(usize, &WheelsetContact),
 ) -> Result<usize, (usize, ContactError)> {
     let n = grid.len().map_err(|e| (0, e))?;
-    // Left to right, each roll iteration warm-started from the linear extrapolation of the two
-    // previous positions' rolls (the solver falls back to a bracketing full-scan iteration when
-    // a warm start does not converge). A good guess lets the solver skip its verification rescan.
-    let (mut prev, mut prev2): (Option<f64>, Option<f64>) = (None, None);
+    // Left to right, each roll iteration warm-started from the quadratic extrapolation of the
+    // three previous positions' rolls (the solver falls back to a bracketing full-scan iteration
+    // when a warm start does not converge). A good guess lets the solver skip its verification
+    // rescan.
+    let mut hist: [Option<f64>; 3] = [None; 3];
     for i in 0..n {
         let y = grid.at(i);
-        let guess = match (prev, prev2) {
-            (Some(a), Some(b)) => 2.0 * a - b,
-            (Some(a), None) => a,
+        let guess = match hist {
+            [Some(a), Some(b), Some(c)] => 3.0 * a - 3.0 * b + c,
+            [Some(a), Some(b), None] => 2.0 * a - b,
+            [Some(a), None, _] => a,
             _ => 0.0,
         };
-        let c = geometry.solve(y, loads, guess, work).map_err(|e| (i, e))?;
-        prev2 = prev;
-        prev = Some(c.roll);
+        let c = match geometry.solve(y, loads, guess, work) {
+            Ok(c) => c,
+            // A contact jump can make the extrapolation a poor guess: retry from the last roll.
+            Err(_) if hist[0].is_some() => geometry
+                .solve(y, loads, hist[0].unwrap_or(0.0), work)
+                .map_err(|e| (i, e))?,
+            Err(e) => return Err((i, e)),
+        };
+        hist = [Some(c.roll), hist[0], hist[1]];
         row(i, &c);
     }
     Ok(n)
