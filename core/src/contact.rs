@@ -1134,6 +1134,114 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         Ok(result)
     }
 
+    /// Place the contact of one wheel by an elastic half-space normal solve instead of the Winkler
+    /// layer ([`crate::halfspace`]: Boussinesq/Love influence coefficients, Polonsky–Keer conjugate
+    /// gradients on an `nx × ny` grid) — the exact normal problem for conformal patches, at about
+    /// 10⁴ times the cost of the Winkler solve (a validation and reference mode, not the wear loop's).
+    ///
+    /// `c` is a solved position ([`ContactGeometry::solve`]); its pose (y, roll, height) is kept.
+    /// The grid spans the lateral region where the rigid vertical gap is below `cap` (default
+    /// 1.5 × the wheel's Winkler approach if `c` has one, else 3 × the Hertz approach of the main
+    /// contact) and, longitudinally, `x² A ≤ cap` (`A = cos γ/(2r)`); the separation is the
+    /// vertical gap × cos γ(s) plus `x² cos γ/(2r)`. Lateral grid coordinates run along one contact
+    /// plane at the main contact's angle. Returns the contact point at the pressure centroid (a
+    /// region holding several separated patches gives their common centroid) with `load`,
+    /// `penetration` = the half-space approach and `width` = the loaded lateral extent, and the
+    /// solver's result (peak pressure, area, iterations).
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve_half_space<const HN: usize, const HK: usize>(
+        &self,
+        c: &WheelsetContact,
+        side: Side,
+        load: f64,
+        nx: usize,
+        ny: usize,
+        cap: Option<f64>,
+        work: &mut crate::halfspace::HalfSpaceWork<HN, HK>,
+    ) -> Result<(ContactPoint, crate::halfspace::HalfSpaceResult), ContactError> {
+        if !(load.is_finite() && load > 0.0) {
+            return Err(ContactError::InvalidLoad);
+        }
+        let pose = self.side_pose(side, c.y, c.roll, c.height);
+        let wc = c.wheel(side);
+        let main = *wc.main_rigid().ok_or(ContactError::NoConvergence)?;
+        let cap = match cap {
+            Some(v) if v.is_finite() && v > 0.0 => v,
+            Some(_) => return Err(ContactError::InvalidParameter),
+            None if wc.approach > 0.0 => 1.5 * wc.approach,
+            None => {
+                let a_long = math::cos(main.angle) / (2.0 * main.rolling_radius);
+                let b_lat = 0.5 * (main.curv_wheel - main.curv_rail);
+                let hz = hertz::solve(
+                    a_long,
+                    b_lat,
+                    load,
+                    &self.params.material,
+                    &self.params.hertz_limits,
+                )?;
+                3.0 * hz.approach / math::cos(main.angle).max(0.05)
+            }
+        };
+        // Lateral region: walk out from the main point while the vertical gap stays below cap.
+        let step = 0.05e-3;
+        let gap = |s: f64| self.gap_at(side, &pose, s).map(|e| e.gap);
+        let mut lo = main.y_wheel;
+        while gap(lo - step).is_some_and(|g| g < cap) {
+            lo -= step;
+        }
+        let mut hi = main.y_wheel;
+        while gap(hi + step).is_some_and(|g| g < cap) {
+            hi += step;
+        }
+        let (lo, hi) = (lo - step, hi + step);
+        let cg = math::cos(main.angle);
+        let a_long = cg / (2.0 * main.rolling_radius);
+        let x_max = 1.05 * math::sqrt(cap * cg / a_long);
+        let width_surface = (hi - lo) / cg;
+        let grid = crate::halfspace::Grid {
+            nx,
+            ny,
+            dx: 2.0 * x_max / nx as f64,
+            dy: width_surface / ny as f64,
+            x0: -x_max + x_max / nx as f64,
+            y0: 0.5 * width_surface / ny as f64,
+        };
+        let (w, rail) = self.profiles(side);
+        let r0 = self.wheelset.nominal_radius;
+        // Separation along the normal: vertical gap × cos γ(s) plus the circumferential term.
+        let sep = |x: f64, t: f64| -> f64 {
+            let s = lo + t * cg;
+            match self.gap_at(side, &pose, s) {
+                Some(e) => {
+                    let slope = rail.profile.slope(e.u).unwrap_or(0.0);
+                    let cgs = 1.0 / math::sqrt(1.0 + slope * slope);
+                    let r = r0 - w.height(s).unwrap_or(0.0);
+                    e.gap.max(0.0) * cgs + x * x * cgs / (2.0 * r)
+                }
+                None => f64::INFINITY,
+            }
+        };
+        let res = crate::halfspace::solve(
+            &grid,
+            sep,
+            load,
+            self.params.material.e_star(),
+            1e-8,
+            2000,
+            work,
+        )
+        .map_err(|_| ContactError::NoConvergence)?;
+        let s_c = lo + res.centroid.1 * cg;
+        let e = self
+            .gap_at(side, &pose, s_c)
+            .ok_or(ContactError::NoConvergence)?;
+        let mut p = self.point_at(side, s_c, e.u)?;
+        p.penetration = res.approach;
+        p.load = load;
+        p.width = res.width;
+        Ok((p, res))
+    }
+
     /// Contact properties at wheel coordinate `s` above rail coordinate `u`.
     fn point_at(&self, side: Side, s: f64, u: f64) -> Result<ContactPoint, ContactError> {
         let (w, rail) = self.profiles(side);

@@ -20,6 +20,7 @@ pub mod conicity;
 pub mod contact;
 pub mod fastsim;
 pub mod geometry;
+pub mod halfspace;
 pub mod hertz;
 pub mod kalker;
 pub mod math;

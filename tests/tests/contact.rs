@@ -95,6 +95,20 @@ fn manchester_centred_wheelset() {
         // The approach agrees with CONTACT's penetration (0.0729 − 0.0576 mm) within 10 %.
         assert!((f.penetration - 0.0153e-3).abs() < 0.0015e-3, "{f:?}");
     }
+    // The exact elastic half-space solve of the same patch (docs/contact.md): CONTACT's peak
+    // pressure 338 MPa is reproduced within 1.5 % on a 16 × 48 grid (0.3 % on 40 × 120), the
+    // approach within 6 % of the penetration implied by CONTACT's z_cp; its pressure centroid lies
+    // at 1.44 mm (grid-converged), 0.43 mm from CONTACT's reported reference point — which is
+    // therefore not the pressure centroid.
+    let mut hw: Box<wearcore::halfspace::HalfSpaceWork<768, 3000>> = Box::default();
+    let cap = Some(4.0 * c.wheel(Side::Left).approach);
+    let (p, r) = g
+        .solve_half_space(&c, Side::Left, 10e3, 16, 48, cap, &mut hw)
+        .unwrap();
+    assert!((r.p_max / 338e6 - 1.0).abs() < 0.015, "{r:?}");
+    assert!((r.approach / 0.0153e-3 - 1.0).abs() < 0.06, "{r:?}");
+    assert!((p.y_wheel - 1.44e-3).abs() < 0.05e-3, "{p:?}");
+    assert!((p.angle - 0.0290).abs() < 0.0015, "{p:?}");
 }
 
 fn geometry_s1002_uic60<'a>(wheel: &'a P, rail: &'a MountedRail<N>) -> ContactGeometry<'a, N> {
