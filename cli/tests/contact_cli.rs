@@ -395,3 +395,45 @@ fn svg_map_is_written() {
         "{t}"
     );
 }
+
+#[test]
+fn half_space_placement_on_the_manchester_pair() {
+    // The exact half-space normal solve places the centred Manchester contact at y_wheel ≈ 1.44 mm
+    // (docs/contact.md; the Winkler patch sits at ≈ 1.28 mm on the generated fixtures).
+    let shared = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/reference/profiles/standard/"
+    );
+    let wheel = format!("{shared}MBench_S1002_v3.prw");
+    let rail = format!("{shared}MBench_UIC60_v3.prr");
+    let v = json(&[
+        "--wheel",
+        &wheel,
+        "--rail",
+        &rail,
+        "--rail-canted",
+        "--y",
+        "0",
+        "--load",
+        "10000",
+        "--side",
+        "left",
+        "--half-space",
+        "16x48",
+    ]);
+    let p = &v["patches"][0];
+    assert!((f(p, "y_wheel_mm") - 1.44).abs() < 0.05, "{p}");
+    assert!((f(p, "angle_rad") - 0.0290).abs() < 0.0015, "{p}");
+    let bad = run(&[
+        "--wheel",
+        &wheel,
+        "--rail",
+        &rail,
+        "--load",
+        "1",
+        "--half-space",
+        "1x9",
+    ]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--half-space 1x9"));
+}

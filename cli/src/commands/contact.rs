@@ -40,6 +40,29 @@ use wearcore::wear::{
 use wearcore::wheelset::Side;
 
 use super::geometry::Setup;
+use wearcore::halfspace::HalfSpaceWork;
+
+/// Capacity of the half-space workspace: elements and influence coefficients (128 × 128).
+const HS_ELEMENTS: usize = 128 * 128;
+const HS_INFLUENCE: usize = 255 * 255;
+
+/// `--half-space NXxNY`: element counts, each 2…128.
+fn parse_half_space(text: &str) -> Result<(usize, usize)> {
+    let (x, y) = text
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--half-space {text}: expected NXxNY, e.g. 20x60"))?;
+    let parse = |v: &str| -> Result<usize> {
+        let n: usize = v
+            .trim()
+            .parse()
+            .with_context(|| format!("--half-space {text}: '{v}' is not a whole number"))?;
+        if !(2..=128).contains(&n) {
+            bail!("--half-space {text}: element counts must be 2…128, got {n}");
+        }
+        Ok(n)
+    };
+    Ok((parse(x)?, parse(y)?))
+}
 use super::{clean, emit, to_json, OutputArgs, TrackArgs};
 use crate::plot::{CellRun, PatchMap};
 
@@ -230,6 +253,10 @@ pub struct ContactArgs {
     /// Also write an SVG adhesion/slip map of the patch(es).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Profile mode: place each wheel's contact by the exact elastic half-space normal solve on
+    /// an NXxNY grid (e.g. 20x60) instead of the Winkler patches (docs/contact.md).
+    #[arg(long, value_name = "NXxNY", requires = "wheel")]
+    pub half_space: Option<String>,
     /// Wheelset/track options (profile mode).
     #[command(flatten)]
     pub track: TrackArgs,
@@ -683,6 +710,7 @@ fn run_inner(a: &ContactArgs) -> Result<()> {
             bail!("--load must be a positive force in N, got {load}");
         }
         let y = finite(a.y, "--y")? * 1e-3;
+        let half_space = a.half_space.as_deref().map(parse_half_space).transpose()?;
         let s = Setup::load(wheel, rail, None, None, &a.track)?;
         let mut geo = s.geometry()?;
         geo.params.material = c.material;
@@ -699,17 +727,31 @@ fn run_inner(a: &ContactArgs) -> Result<()> {
             Some(sd) => vec![sd.into()],
             None => Side::BOTH.to_vec(),
         };
+        let mut hs_work: Option<Box<HalfSpaceWork<HS_ELEMENTS, HS_INFLUENCE>>> =
+            half_space.map(|_| Box::default());
         let mut patches = Vec::new();
         for side in sides {
             let w = row.wheel(side);
-            if w.flexible.is_empty() {
+            let placed: Vec<wearcore::contact::ContactPoint> =
+                match (half_space, hs_work.as_deref_mut()) {
+                    (Some((nx, ny)), Some(work)) => {
+                        let (p, _) = geo
+                            .solve_half_space(row, side, load, nx, ny, None, work)
+                            .map_err(|e| {
+                                anyhow!("wheel {}: half-space solve: {e}", side.letter())
+                            })?;
+                        vec![p]
+                    }
+                    _ => w.flexible.to_vec(),
+                };
+            if placed.is_empty() {
                 eprintln!(
                     "warning: wheel {}: no contact patch at y = {} mm",
                     side.letter(),
                     a.y
                 );
             }
-            for p in w.flexible.iter() {
+            for p in placed.iter() {
                 let ca = p.angle.cos() / (2.0 * p.rolling_radius);
                 let cb = 0.5 * (p.curv_wheel - p.curv_rail);
                 let hz = hertz::solve(ca, cb, p.load, &c.material, &geo.params.hertz_limits)
