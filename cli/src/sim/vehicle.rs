@@ -1,0 +1,853 @@
+//! Passenger-coach model of the built-in vehicle–track simulation (docs/simulation.md, "Vehicle
+//! model"): a car body on two two-axle bogies, 15 degrees of freedom, tabulated wheel–rail
+//! contact ([`ContactTable`], [`CreepTable`]), fixed-step classical Runge–Kutta integration.
+//!
+//! # Degrees of freedom and frames
+//! Track frame of docs/conventions.md (x forward, y left, z up). Every body is described in the
+//! track-following frame at its **own** track coordinate: body `i` sits at `s_c + x_i`, where
+//! `s_c` is the car-body centre and `x_i` its fixed longitudinal offset (wheelsets
+//! `L + a, L − a, −L + a, −L − a`, bogies `±L`, car body 0; `L` bogie semi-distance, `a`
+//! semi-wheelbase). State (index in brackets): wheelset `i = 0..4` lateral `y` [2i] and yaw `ψ`
+//! [2i+1]; bogie `j = 0..2` lateral [8+2j] and yaw [9+2j]; car body lateral [12], yaw [13] and
+//! roll [14] (roll about +x lifts the left side). Positions are relative to the track centre
+//! line; yaw is relative to the local track tangent. Wheelset roll and vertical position follow
+//! from the contact constraint (the table's geometry functions) and carry no inertia. Bogie roll,
+//! bounce and pitch and car-body bounce and pitch are not modelled.
+//!
+//! # Relative kinematics
+//! With `H(s)` the track heading, the track centre line at `s + x` seen from the frame at `s` is
+//! displaced laterally by `o = x (H(s+x) − H(s))/2` (exact on a circle, `κx²/2`) and rotated by
+//! `ΔH = H(s+x) − H(s)`. A body at `x` relative to its supporting body (lateral `y_b`, yaw `ψ_b`)
+//! is displaced by `d_y = y + o − (y_b + ψ_b x)` and rotated by `d_ψ = ψ + ΔH − ψ_b`; for the
+//! secondary suspension the car body's roll adds `h_cs φ_c` to its lateral position at the
+//! secondary plane (`h_cs` height of the car-body centre of gravity above the secondary plane).
+//!
+//! # Forces
+//! Quasi-static pseudo-force `−m a_u(s_i)` on every body (`a_u = V²κ − g sin φ_cant`,
+//! track.rs). Wheel loads `Q = m_tot g/8 ∓ ΔQ` with `ΔQ = a_u Σ(m h)/(8 b0)` (outer wheel
+//! loaded). Contact geometry by [`ContactTable::lookup`] at the wheelset's displacement relative
+//! to the rails (minus the lateral alignment irregularity), normal loads by [`split_load`]
+//! (vertical basis), creepages (field-side patch frame of every wheel, σ = +1 left, −1 right):
+//!
+//! * `ξ = 1 − r/r0 − σ b (ψ̇/V + κ)`,
+//! * `η = σ (ẏ − V ψ)/(V cos γ)`,
+//! * `φ = −sin γ / r0 + σ (ψ̇/V + κ) cos γ`,
+//!
+//! with the lateral arm `b = b0 + y_wheel`; creep forces by [`CreepTable::lookup`] with the Hertz
+//! semi-axes `a = a1 N^{1/3}`, `b = b1 N^{1/3}`. Derivation and sign checks: docs/simulation.md.
+//! Track-frame forces on the wheelset: lateral `−σ N sin γ + σ F_y cos γ`, yaw moment
+//! `−σ b F_x + σ M_z cos γ`.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+use wearcore::hertz::Material;
+use wearcore::math;
+
+use super::tables::{split_load, ContactTable, CreepTable, LoadBasis, STATE_POINTS};
+use super::track::{Irregularity, TrackLayout, GRAVITY};
+
+/// Number of degrees of freedom.
+pub const NDOF: usize = 15;
+/// Default integration step [s] (classical RK4).
+pub const DEFAULT_STEP: f64 = 2e-4;
+/// Wheel names in output order (leading wheelset first).
+pub const WHEEL_NAMES: [&str; 8] = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"];
+
+/// Masses [kg].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Masses {
+    /// Car body.
+    pub car_body: f64,
+    /// One bogie frame.
+    pub bogie: f64,
+    /// One wheelset.
+    pub wheelset: f64,
+}
+
+/// Moments of inertia [kg·m²] about the body's centre of gravity.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Inertias {
+    /// Car body roll (about x).
+    pub car_body_roll: f64,
+    /// Car body yaw (about z).
+    pub car_body_yaw: f64,
+    /// Bogie frame yaw.
+    pub bogie_yaw: f64,
+    /// Wheelset yaw.
+    pub wheelset_yaw: f64,
+}
+
+/// Primary suspension, per axle box (two per wheelset).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Primary {
+    /// Longitudinal stiffness [N/m].
+    pub kx: f64,
+    /// Lateral stiffness [N/m].
+    pub ky: f64,
+    /// Vertical stiffness [N/m] (validated; does not enter the 15-DOF model).
+    pub kz: f64,
+    /// Longitudinal damping [N·s/m].
+    pub cx: f64,
+    /// Lateral damping [N·s/m].
+    pub cy: f64,
+    /// Vertical damping [N·s/m] (validated; does not enter the 15-DOF model).
+    pub cz: f64,
+    /// Lateral semi-spacing of the axle boxes [m].
+    pub semi_spacing: f64,
+}
+
+/// Secondary suspension, per bogie.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Secondary {
+    /// Longitudinal stiffness per side [N/m].
+    pub kx: f64,
+    /// Lateral stiffness per side [N/m].
+    pub ky: f64,
+    /// Vertical stiffness per side [N/m] (car-body roll).
+    pub kz: f64,
+    /// Vertical damping per side [N·s/m] (car-body roll).
+    pub cz: f64,
+    /// Lateral damper, one per bogie [N·s/m].
+    pub lateral_damper: f64,
+    /// Yaw damper, one per side [N·s/m].
+    pub yaw_damper: f64,
+    /// Lateral semi-spacing of the yaw dampers [m].
+    pub yaw_damper_semi_spacing: f64,
+    /// Lateral semi-spacing of the secondary springs [m].
+    pub semi_spacing: f64,
+}
+
+/// Dimensions [m].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dimensions {
+    /// Bogie-centre semi-distance `L`.
+    pub bogie_semi_distance: f64,
+    /// Bogie semi-wheelbase `a`.
+    pub semi_wheelbase: f64,
+    /// Half the lateral distance of the nominal contact points `b0`.
+    pub contact_semi_spacing: f64,
+    /// Nominal rolling radius `r0`.
+    pub nominal_radius: f64,
+    /// Height of the car-body centre of gravity above the top of rail.
+    pub car_body_cog_height: f64,
+    /// Height of the bogie-frame centre of gravity above the top of rail.
+    pub bogie_cog_height: f64,
+    /// Height of the secondary suspension plane (lateral force line) above the top of rail.
+    pub secondary_height: f64,
+}
+
+/// Vehicle parameters (file `fixtures/vehicles/coach.toml`; SI units).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleParams {
+    /// Wheel–rail friction coefficient μ.
+    pub friction: f64,
+    /// Masses.
+    pub mass: Masses,
+    /// Inertias.
+    pub inertia: Inertias,
+    /// Primary suspension.
+    pub primary: Primary,
+    /// Secondary suspension.
+    pub secondary: Secondary,
+    /// Dimensions.
+    pub geometry: Dimensions,
+}
+
+impl VehicleParams {
+    /// Parses and validates TOML text (`name` is used in error messages).
+    pub fn from_toml_str(text: &str, name: &str) -> Result<Self> {
+        let p: Self = toml::from_str(text).with_context(|| format!("{name}: invalid vehicle"))?;
+        p.validate()
+            .with_context(|| format!("{name}: invalid vehicle"))?;
+        Ok(p)
+    }
+
+    /// Reads and validates a TOML file.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Checks every value (finite; masses, inertias, stiffnesses and dimensions > 0; dampings
+    /// ≥ 0; geometric consistency). Errors name the key.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |k: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("`{k}` must be a finite number > 0, got {v}");
+            }
+            Ok(())
+        };
+        let nonneg = |k: &str, v: f64| -> Result<()> {
+            if !(v.is_finite() && v >= 0.0) {
+                bail!("`{k}` must be a finite number >= 0, got {v}");
+            }
+            Ok(())
+        };
+        pos("friction", self.friction)?;
+        let (m, i, p, s, g) = (
+            &self.mass,
+            &self.inertia,
+            &self.primary,
+            &self.secondary,
+            &self.geometry,
+        );
+        pos("mass.car_body", m.car_body)?;
+        pos("mass.bogie", m.bogie)?;
+        pos("mass.wheelset", m.wheelset)?;
+        pos("inertia.car_body_roll", i.car_body_roll)?;
+        pos("inertia.car_body_yaw", i.car_body_yaw)?;
+        pos("inertia.bogie_yaw", i.bogie_yaw)?;
+        pos("inertia.wheelset_yaw", i.wheelset_yaw)?;
+        pos("primary.kx", p.kx)?;
+        pos("primary.ky", p.ky)?;
+        pos("primary.kz", p.kz)?;
+        nonneg("primary.cx", p.cx)?;
+        nonneg("primary.cy", p.cy)?;
+        nonneg("primary.cz", p.cz)?;
+        pos("primary.semi_spacing", p.semi_spacing)?;
+        pos("secondary.kx", s.kx)?;
+        pos("secondary.ky", s.ky)?;
+        pos("secondary.kz", s.kz)?;
+        nonneg("secondary.cz", s.cz)?;
+        nonneg("secondary.lateral_damper", s.lateral_damper)?;
+        nonneg("secondary.yaw_damper", s.yaw_damper)?;
+        pos(
+            "secondary.yaw_damper_semi_spacing",
+            s.yaw_damper_semi_spacing,
+        )?;
+        pos("secondary.semi_spacing", s.semi_spacing)?;
+        pos("geometry.bogie_semi_distance", g.bogie_semi_distance)?;
+        pos("geometry.semi_wheelbase", g.semi_wheelbase)?;
+        pos("geometry.contact_semi_spacing", g.contact_semi_spacing)?;
+        pos("geometry.nominal_radius", g.nominal_radius)?;
+        pos("geometry.car_body_cog_height", g.car_body_cog_height)?;
+        pos("geometry.bogie_cog_height", g.bogie_cog_height)?;
+        pos("geometry.secondary_height", g.secondary_height)?;
+        if g.semi_wheelbase >= g.bogie_semi_distance {
+            bail!("`geometry.semi_wheelbase` must be smaller than `geometry.bogie_semi_distance`");
+        }
+        if g.secondary_height >= g.car_body_cog_height {
+            bail!("`geometry.secondary_height` must lie below `geometry.car_body_cog_height`");
+        }
+        let roll_stiffness = 4.0 * s.kz * s.semi_spacing * s.semi_spacing;
+        let overturn = m.car_body * GRAVITY * (g.car_body_cog_height - g.secondary_height);
+        if roll_stiffness <= overturn {
+            bail!(
+                "`secondary.kz`: car-body roll unstable (roll stiffness {roll_stiffness:.4e} N·m/rad \
+                 <= m g h = {overturn:.4e} N·m/rad)"
+            );
+        }
+        Ok(())
+    }
+
+    /// Total mass [kg].
+    pub fn total_mass(&self) -> f64 {
+        self.mass.car_body + 2.0 * self.mass.bogie + 4.0 * self.mass.wheelset
+    }
+}
+
+/// Lookup tables and material of a run (one contact table for all wheelsets).
+#[derive(Debug, Clone, Copy)]
+pub struct SimTables<'a> {
+    /// Contact geometry of the wheel/rail profile pair.
+    pub contact: &'a ContactTable,
+    /// Creep forces.
+    pub creep: &'a CreepTable,
+    /// Elastic material of wheel and rail (Kalker coefficients).
+    pub material: Material,
+}
+
+/// Options of [`simulate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimOptions {
+    /// Integration step [s] (default [`DEFAULT_STEP`]).
+    pub step: f64,
+    /// Track coordinate of the car-body centre at `t = 0` [m] (default 0).
+    pub start: f64,
+    /// Track coordinate of the car-body centre at the end [m] (default: the layout's length).
+    pub end: Option<f64>,
+    /// Running distance between samples [m] (default: one wheel revolution `2π r0`).
+    pub sample_spacing: Option<f64>,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            step: DEFAULT_STEP,
+            start: 0.0,
+            end: None,
+            sample_spacing: None,
+        }
+    }
+}
+
+/// One loaded contact of a wheel (patch frame: x rolling, y toward the wheel's field side).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactResult {
+    /// Normal force [N].
+    pub normal: f64,
+    /// Creepages `[ξ, η, φ]` (φ in 1/m).
+    pub creep: [f64; 3],
+    /// Creep forces on the wheel `[Fx, Fy, Mz]` [N, N, N·m] (field-side patch frame).
+    pub force: [f64; 3],
+    /// Contact position on the wheel profile [m].
+    pub y_wheel: f64,
+    /// Contact angle γ [rad].
+    pub angle: f64,
+    /// Rolling radius [m].
+    pub rolling_radius: f64,
+    /// Hertz semi-axis in the rolling direction [m].
+    pub a: f64,
+    /// Hertz lateral semi-axis [m].
+    pub b: f64,
+}
+
+/// Loaded contacts of one wheel.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelResult {
+    /// Number of loaded contacts.
+    pub n: usize,
+    /// Contacts (first `n` used), ordered by `y_wheel`.
+    pub contacts: [ContactResult; STATE_POINTS],
+}
+
+impl WheelResult {
+    /// The loaded contacts.
+    pub fn contacts(&self) -> &[ContactResult] {
+        &self.contacts[..self.n]
+    }
+}
+
+/// Wheel–rail state of one wheelset.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WheelsetResult {
+    /// Track coordinate [m].
+    pub s: f64,
+    /// `[left, right]`.
+    pub wheels: [WheelResult; 2],
+    /// Total lateral wheel–rail force on the wheelset (track frame) [N].
+    pub force_y: f64,
+    /// Total wheel–rail yaw moment on the wheelset [N·m].
+    pub moment_z: f64,
+    /// `true` if the contact table was evaluated outside its grid.
+    pub out_of_range: bool,
+}
+
+/// The assembled model: parameters, track, tables. See the module docs.
+#[derive(Debug, Clone)]
+pub struct Vehicle<'a> {
+    params: VehicleParams,
+    layout: &'a TrackLayout,
+    irregularity: Option<&'a Irregularity>,
+    tables: SimTables<'a>,
+    /// Longitudinal offsets: wheelsets 0..4, bogies 4..6, car body 6.
+    x: [f64; 7],
+    mass: [f64; NDOF],
+    wheel_load: f64,
+    mass_height: f64,
+}
+
+/// Offsets of the bodies: wheelsets, bogies, car body.
+fn offsets(p: &VehicleParams) -> [f64; 7] {
+    let (l, a) = (p.geometry.bogie_semi_distance, p.geometry.semi_wheelbase);
+    [l + a, l - a, -l + a, -l - a, l, -l, 0.0]
+}
+
+impl<'a> Vehicle<'a> {
+    /// Assembles the model (validates the parameters).
+    pub fn new(
+        params: &VehicleParams,
+        layout: &'a TrackLayout,
+        irregularity: Option<&'a Irregularity>,
+        tables: SimTables<'a>,
+    ) -> Result<Self> {
+        params.validate()?;
+        let (m, i) = (&params.mass, &params.inertia);
+        let mut mass = [0.0; NDOF];
+        for w in 0..4 {
+            mass[2 * w] = m.wheelset;
+            mass[2 * w + 1] = i.wheelset_yaw;
+        }
+        for b in 0..2 {
+            mass[8 + 2 * b] = m.bogie;
+            mass[9 + 2 * b] = i.bogie_yaw;
+        }
+        mass[12] = m.car_body;
+        mass[13] = i.car_body_yaw;
+        mass[14] = i.car_body_roll;
+        let g = &params.geometry;
+        Ok(Self {
+            params: params.clone(),
+            layout,
+            irregularity,
+            tables,
+            x: offsets(params),
+            mass,
+            wheel_load: params.total_mass() * GRAVITY / 8.0,
+            mass_height: m.car_body * g.car_body_cog_height
+                + 2.0 * m.bogie * g.bogie_cog_height
+                + 4.0 * m.wheelset * g.nominal_radius,
+        })
+    }
+
+    /// Parameters.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    /// Track layout.
+    pub fn layout(&self) -> &TrackLayout {
+        self.layout
+    }
+
+    /// Generalised masses (mass or inertia of every DOF, state order).
+    pub fn masses(&self) -> [f64; NDOF] {
+        self.mass
+    }
+
+    /// Longitudinal offsets of wheelsets (0..4), bogies (4..6) and car body (6) [m].
+    pub fn offsets(&self) -> [f64; 7] {
+        self.x
+    }
+
+    /// Lateral range `(from, to)` of the contact table [m].
+    pub fn contact_grid(&self) -> (f64, f64) {
+        let g = self.tables.contact.params().grid;
+        let n = self.tables.contact.len();
+        (g.from, g.at(n - 1))
+    }
+
+    /// Static wheel load `m_tot g / 8` [N].
+    pub fn static_wheel_load(&self) -> f64 {
+        self.wheel_load
+    }
+
+    /// Lateral alignment at `s` [m] (0 without irregularity).
+    fn alignment(&self, s: f64) -> f64 {
+        self.irregularity.map_or(0.0, |r| r.at(s).0)
+    }
+
+    /// Wheel–rail forces of wheelset `w` at track coordinate `s` with lateral displacement `y`,
+    /// yaw `psi` and their rates.
+    pub fn wheelset_contact(
+        &self,
+        s: f64,
+        y: f64,
+        psi: f64,
+        dy: f64,
+        dpsi: f64,
+    ) -> Result<WheelsetResult> {
+        let p = &self.params;
+        let v = self.layout.speed();
+        let kappa = self.layout.curvature(s);
+        let au = self.layout.uncompensated_lateral_acceleration(s);
+        let r0 = p.geometry.nominal_radius;
+        let b0 = p.geometry.contact_semi_spacing;
+        let dq = au * self.mass_height / (8.0 * b0);
+        let state = self.tables.contact.lookup(y - self.alignment(s));
+        let mut out = WheelsetResult {
+            s,
+            out_of_range: state.out_of_range,
+            ..WheelsetResult::default()
+        };
+        for (k, ws) in state.wheels.iter().enumerate() {
+            let sigma = if k == 0 { 1.0 } else { -1.0 };
+            let q = self.wheel_load - sigma * dq;
+            if q <= 0.0 {
+                bail!("wheel {} unloaded (quasi-static load transfer exceeds the static load) at s = {s:.3} m", k);
+            }
+            let split = split_load(ws, q, LoadBasis::Vertical)?;
+            let wr = &mut out.wheels[k];
+            for (pt, &n) in ws.points().iter().zip(split.loads()) {
+                if n <= 0.0 {
+                    continue;
+                }
+                let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
+                let arm = b0 + pt.y_wheel;
+                let [xi, eta, phi] = creepages(
+                    sigma,
+                    arm,
+                    pt.rolling_radius,
+                    r0,
+                    pt.angle,
+                    [dy, psi, dpsi],
+                    v,
+                    kappa,
+                );
+                let c3 = math::cbrt(n);
+                let (a, b) = (pt.hertz_a1 * c3, pt.hertz_b1 * c3);
+                let f = self.tables.creep.lookup(
+                    a,
+                    b,
+                    n,
+                    p.friction,
+                    [xi, eta, phi],
+                    &self.tables.material,
+                )?;
+                out.force_y += -sigma * n * sg + sigma * f.fy * cg;
+                out.moment_z += -sigma * arm * f.fx + sigma * f.mz * cg;
+                if let Some(c) = wr.contacts.get_mut(wr.n) {
+                    *c = ContactResult {
+                        normal: n,
+                        creep: [xi, eta, phi],
+                        force: [f.fx, f.fy, f.mz],
+                        y_wheel: pt.y_wheel,
+                        angle: pt.angle,
+                        rolling_radius: pt.rolling_radius,
+                        a,
+                        b,
+                    };
+                    wr.n += 1;
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Generalised forces (state order) at car-body position `s_c` for positions `q` and
+    /// velocities `v`; optionally the wheel–rail state of the four wheelsets.
+    pub fn generalized_forces(
+        &self,
+        s_c: f64,
+        q: &[f64; NDOF],
+        v: &[f64; NDOF],
+        mut contacts: Option<&mut [WheelsetResult; 4]>,
+    ) -> Result<[f64; NDOF]> {
+        let p = &self.params;
+        let speed = self.layout.speed();
+        let mut f = [0.0; NDOF];
+        let s: [f64; 7] = core::array::from_fn(|i| s_c + self.x[i]);
+        let head: [f64; 7] = core::array::from_fn(|i| self.layout.heading(s[i]));
+        let kap: [f64; 7] = core::array::from_fn(|i| self.layout.curvature(s[i]));
+        let au: [f64; 7] =
+            core::array::from_fn(|i| self.layout.uncompensated_lateral_acceleration(s[i]));
+        // Quasi-static pseudo-forces.
+        for w in 0..4 {
+            f[2 * w] -= self.mass[2 * w] * au[w];
+        }
+        for b in 0..2 {
+            f[8 + 2 * b] -= self.mass[8 + 2 * b] * au[4 + b];
+        }
+        f[12] -= self.mass[12] * au[6];
+        // Wheel–rail forces.
+        for w in 0..4 {
+            let r = self.wheelset_contact(s[w], q[2 * w], q[2 * w + 1], v[2 * w], v[2 * w + 1])?;
+            f[2 * w] += r.force_y;
+            f[2 * w + 1] += r.moment_z;
+            if let Some(c) = contacts.as_deref_mut() {
+                c[w] = r;
+            }
+        }
+        // Primary suspension: wheelset w on bogie w / 2.
+        let pr = &p.primary;
+        let (kpy, cpy) = (2.0 * pr.ky, 2.0 * pr.cy);
+        let b1sq = pr.semi_spacing * pr.semi_spacing;
+        let (kpp, cpp) = (2.0 * pr.kx * b1sq, 2.0 * pr.cx * b1sq);
+        for w in 0..4 {
+            let b = w / 2;
+            let (iw, ib) = (2 * w, 8 + 2 * b);
+            let xr = self.x[w] - self.x[4 + b];
+            let dh = head[w] - head[4 + b];
+            let dh_rate = speed * (kap[w] - kap[4 + b]);
+            let dy = q[iw] + 0.5 * xr * dh - q[ib] - q[ib + 1] * xr;
+            let dvy = v[iw] + 0.5 * xr * dh_rate - v[ib] - v[ib + 1] * xr;
+            let dpsi = q[iw + 1] + dh - q[ib + 1];
+            let dvpsi = v[iw + 1] + dh_rate - v[ib + 1];
+            let fy = kpy * dy + cpy * dvy;
+            let mz = kpp * dpsi + cpp * dvpsi;
+            f[iw] -= fy;
+            f[iw + 1] -= mz;
+            f[ib] += fy;
+            f[ib + 1] += fy * xr + mz;
+        }
+        // Secondary suspension: bogie b under the car body.
+        let se = &p.secondary;
+        let g = &p.geometry;
+        let h_cs = g.car_body_cog_height - g.secondary_height;
+        let bssq = se.semi_spacing * se.semi_spacing;
+        let bdsq = se.yaw_damper_semi_spacing * se.yaw_damper_semi_spacing;
+        let (ksy, csy) = (2.0 * se.ky, se.lateral_damper);
+        let (ksp, csp) = (2.0 * se.kx * bssq, 2.0 * se.yaw_damper * bdsq);
+        for b in 0..2 {
+            let ib = 8 + 2 * b;
+            let xr = self.x[4 + b];
+            let dh = head[4 + b] - head[6];
+            let dh_rate = speed * (kap[4 + b] - kap[6]);
+            let dy = q[ib] + 0.5 * xr * dh - q[12] - q[13] * xr - h_cs * q[14];
+            let dvy = v[ib] + 0.5 * xr * dh_rate - v[12] - v[13] * xr - h_cs * v[14];
+            let dpsi = q[ib + 1] + dh - q[13];
+            let dvpsi = v[ib + 1] + dh_rate - v[13];
+            let fy = ksy * dy + csy * dvy;
+            let mz = ksp * dpsi + csp * dvpsi;
+            f[ib] -= fy;
+            f[ib + 1] -= mz;
+            f[12] += fy;
+            f[13] += fy * xr + mz;
+            f[14] += h_cs * fy;
+        }
+        // Car-body roll: secondary vertical springs/dampers and the overturning moment of the
+        // body weight acting above the secondary plane.
+        f[14] += -4.0 * se.kz * bssq * q[14] - 4.0 * se.cz * bssq * v[14]
+            + p.mass.car_body * GRAVITY * h_cs * q[14];
+        Ok(f)
+    }
+
+    /// Time derivative of the state `(q, v)` at car-body position `s_c`.
+    fn derivative(&self, s_c: f64, x: &[f64; 2 * NDOF]) -> Result<[f64; 2 * NDOF]> {
+        let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
+        let v: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
+        let f = self.generalized_forces(s_c, &q, &v, None)?;
+        let mut d = [0.0; 2 * NDOF];
+        for i in 0..NDOF {
+            d[i] = v[i];
+            d[NDOF + i] = f[i] / self.mass[i];
+        }
+        Ok(d)
+    }
+}
+
+/// Creepages `[ξ, η, φ]` of one contact in the field-side patch frame of wheel `sigma` (+1 left,
+/// −1 right): lateral arm `arm = b0 + y_wheel`, rolling radius `r`, nominal radius `r0`, contact
+/// angle `gamma`, wheelset `[ẏ, ψ, ψ̇]` relative to the track, speed `v`, track curvature `kappa`
+/// (module docs; derivation in docs/simulation.md).
+#[allow(clippy::too_many_arguments)]
+pub fn creepages(
+    sigma: f64,
+    arm: f64,
+    r: f64,
+    r0: f64,
+    gamma: f64,
+    motion: [f64; 3],
+    v: f64,
+    kappa: f64,
+) -> [f64; 3] {
+    let [dy, psi, dpsi] = motion;
+    let yaw_rate = dpsi / v + kappa;
+    let (sg, cg) = (math::sin(gamma), math::cos(gamma));
+    [
+        1.0 - r / r0 - sigma * arm * yaw_rate,
+        sigma * (dy - v * psi) / (v * cg),
+        -sg / r0 + sigma * yaw_rate * cg,
+    ]
+}
+
+/// One output record: one sample, one wheel, one loaded contact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampleRecord {
+    /// Running distance of the car-body centre since the start [m].
+    pub distance: f64,
+    /// Track coordinate of the wheelset [m].
+    pub s: f64,
+    /// Time [s].
+    pub time: f64,
+    /// Wheel name (`1L`, `1R`, …; leading wheelset first).
+    pub wheel: &'static str,
+    /// Wheelset lateral displacement `y` ("eta") [m].
+    pub eta: f64,
+    /// Wheelset yaw relative to the track [rad].
+    pub yaw: f64,
+    /// Index of the contact on this wheel (0-based, ordered by `y_wheel`).
+    pub contact: usize,
+    /// Contact state and forces.
+    pub result: ContactResult,
+}
+
+/// CSV header of [`write_csv`] (units in the names; patch frame: x rolling, y toward the wheel's
+/// field side).
+pub const CSV_HEADER: &str = "distance_m,s_m,time_s,wheel,eta_mm,yaw_mrad,contact,normal_force_n,\
+creep_xi,creep_eta,creep_phi_per_m,y_wheel_mm,angle_rad,rolling_radius_mm,a_mm,b_mm,fx_n,fy_n,mz_nm";
+
+/// Writes the records as CSV with [`CSV_HEADER`] (shortest round-trip formatting of f64).
+pub fn write_csv<W: Write>(out: &mut W, records: &[SampleRecord]) -> Result<()> {
+    writeln!(out, "{CSV_HEADER}")?;
+    for r in records {
+        let c = &r.result;
+        writeln!(
+            out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.distance,
+            r.s,
+            r.time,
+            r.wheel,
+            r.eta * 1e3,
+            r.yaw * 1e3,
+            r.contact,
+            c.normal,
+            c.creep[0],
+            c.creep[1],
+            c.creep[2],
+            c.y_wheel * 1e3,
+            c.angle,
+            c.rolling_radius * 1e3,
+            c.a * 1e3,
+            c.b * 1e3,
+            c.force[0],
+            c.force[1],
+            c.force[2]
+        )?;
+    }
+    Ok(())
+}
+
+fn push_records(
+    out: &mut Vec<SampleRecord>,
+    distance: f64,
+    time: f64,
+    q: &[f64; NDOF],
+    contacts: &[WheelsetResult; 4],
+) {
+    for (w, ws) in contacts.iter().enumerate() {
+        for (k, wheel) in ws.wheels.iter().enumerate() {
+            for (i, c) in wheel.contacts().iter().enumerate() {
+                out.push(SampleRecord {
+                    distance,
+                    s: ws.s,
+                    time,
+                    wheel: WHEEL_NAMES[2 * w + k],
+                    eta: q[2 * w],
+                    yaw: q[2 * w + 1],
+                    contact: i,
+                    result: *c,
+                });
+            }
+        }
+    }
+}
+
+/// Runs the coach over `layout` at the layout's speed from rest in the centred position
+/// (docs/simulation.md, "Vehicle model"): classical RK4 with the fixed step `opts.step`, one
+/// sample per `opts.sample_spacing` of running distance (the first at the start).
+pub fn simulate(
+    params: &VehicleParams,
+    layout: &TrackLayout,
+    irregularity: Option<&Irregularity>,
+    tables: SimTables<'_>,
+    opts: &SimOptions,
+) -> Result<Vec<SampleRecord>> {
+    let veh = Vehicle::new(params, layout, irregularity, tables)?;
+    let h = opts.step;
+    if !(h.is_finite() && h > 0.0 && h <= 5e-3) {
+        bail!("integration step must lie in (0, 5 ms], got {h} s");
+    }
+    let v = layout.speed();
+    let end = opts.end.unwrap_or(layout.total_length());
+    if !(opts.start.is_finite() && end.is_finite() && end > opts.start) {
+        bail!("simulation end must lie after its start");
+    }
+    let spacing = opts
+        .sample_spacing
+        .unwrap_or(2.0 * core::f64::consts::PI * params.geometry.nominal_radius);
+    if !(spacing.is_finite() && spacing > 0.0) {
+        bail!("sample spacing must be > 0");
+    }
+    let length = end - opts.start;
+    let steps = math::ceil(length / (v * h)) as u64;
+    let mut x = [0.0; 2 * NDOF];
+    let mut out = Vec::new();
+    let mut contacts = [WheelsetResult::default(); 4];
+    let mut next_sample = 0u64;
+    for n in 0..=steps {
+        let t = n as f64 * h;
+        let dist = v * t;
+        let s_c = opts.start + dist;
+        if dist >= next_sample as f64 * spacing {
+            let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
+            let vv: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
+            veh.generalized_forces(s_c, &q, &vv, Some(&mut contacts))?;
+            push_records(&mut out, dist, t, &q, &contacts);
+            next_sample = math::floor(dist / spacing) as u64 + 1;
+        }
+        if n == steps {
+            break;
+        }
+        // Classical RK4.
+        let k1 = veh.derivative(s_c, &x)?;
+        let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1))?;
+        let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2))?;
+        let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3))?;
+        for i in 0..2 * NDOF {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        if x.iter().any(|e| !e.is_finite()) {
+            bail!("integration diverged at t = {t:.4} s (step {h} s too large?)");
+        }
+    }
+    Ok(out)
+}
+
+fn axpy(x: &[f64; 2 * NDOF], a: f64, d: &[f64; 2 * NDOF]) -> [f64; 2 * NDOF] {
+    core::array::from_fn(|i| x[i] + a * d[i])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pure rolling of a conical wheelset in a steady left curve (κ > 0): a cone rolls without
+    /// spin about its apex, so the inner (left) wheel of conicity γ (radius falling toward its
+    /// field side, apex on the left at `r0/tan γ`) has zero spin when `R = r0/tan γ`; the outer
+    /// (right) wheel's spin is the mirror case of a right curve and therefore adds. The inner
+    /// wheel rolls on the shorter path without longitudinal slip when `r = r0 (1 − b κ)`; mirror
+    /// symmetry: the right wheel in the mirrored motion has the same creepages.
+    #[test]
+    fn conical_wheel_pure_rolling_signs() {
+        let (r0, b, gamma, v) = (0.46, 0.75, 0.05_f64, 20.0);
+        let kappa = math::tan(gamma) / r0;
+        let l = creepages(
+            1.0,
+            b,
+            r0 * (1.0 - b * kappa),
+            r0,
+            gamma,
+            [0.0; 3],
+            v,
+            kappa,
+        );
+        assert!(
+            l[0].abs() < 1e-15 && l[1].abs() < 1e-15 && l[2].abs() < 1e-14,
+            "{l:?}"
+        );
+        let r = creepages(
+            -1.0,
+            b,
+            r0 * (1.0 + b * kappa),
+            r0,
+            gamma,
+            [0.0; 3],
+            v,
+            kappa,
+        );
+        assert!(r[0].abs() < 1e-15);
+        assert!(r[2] < -0.2, "{r:?}");
+        // Mirror: right wheel, mirrored motion and curve == left wheel.
+        let m = [0.01, -2e-3, 0.05];
+        let a = creepages(1.0, 0.76, 0.457, r0, 0.3, m, v, 1.0 / 300.0);
+        let c = creepages(
+            -1.0,
+            0.76,
+            0.457,
+            r0,
+            0.3,
+            [-m[0], -m[1], -m[2]],
+            v,
+            -1.0 / 300.0,
+        );
+        for k in 0..3 {
+            assert!((a[k] - c[k]).abs() < 1e-15);
+        }
+        // Yawing to the left (ψ > 0) while running straight: the contact slides to the right
+        // relative to the rail, i.e. toward the left wheel's flange side: η < 0 on the left wheel.
+        let y = creepages(1.0, b, r0, r0, 0.0, [0.0, 1e-3, 0.0], v, 0.0);
+        assert!((y[1] + 1e-3).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,366 @@
+//! Tests of the coach model (`wearcore_cli::sim::vehicle`, `wearcore_cli::sim::oracle`,
+//! docs/simulation.md "Vehicle model", "Quasi-static oracle").
+//!
+//! Oracles: symmetry (a centred coach on straight, perfect track stays centred with zero creep
+//! forces), the independent quasi-static curving solution (Newton on the static equilibrium, no
+//! time stepping), step halving (RK4 convergence), bit-identical repetition, and the qualitative
+//! curving behaviour every vehicle-dynamics engineer expects (leading outer wheel in flange
+//! contact with a large angle of attack, trailing wheelset nearer the centre).
+//!
+//! Debug builds use the coarse creep grid, a 0.2 mm contact grid and shorter runs; release
+//! builds the default tables (figures in docs/simulation.md are from release runs).
+
+use std::sync::OnceLock;
+
+use wearcore::hertz::Material;
+use wearcore_cli::commands::geometry::Setup;
+use wearcore_cli::commands::TrackArgs;
+use wearcore_cli::sim::oracle::{curving_equilibrium, OracleOptions};
+use wearcore_cli::sim::tables::*;
+use wearcore_cli::sim::track::{
+    Irregularity, IrregularityLevel, TrackLayout, TypeCurve, WavelengthBand,
+};
+use wearcore_cli::sim::vehicle::*;
+
+const RELEASE: bool = !cfg!(debug_assertions);
+
+fn fixture(rel: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures")).join(rel)
+}
+
+fn setup() -> &'static Setup {
+    static S: OnceLock<Setup> = OnceLock::new();
+    S.get_or_init(|| {
+        let t = TrackArgs {
+            rail_canted: false,
+            inclination: None, // 1:40
+            gauge: 1435.0,
+            flange_back: 1360.0,
+            radius: 460.0,
+            smooth: None,
+        };
+        Setup::load(
+            &fixture("profiles/s1002.prw"),
+            &fixture("profiles/uic60.prr"),
+            None,
+            None,
+            &t,
+        )
+        .unwrap()
+    })
+}
+
+fn contact_table() -> &'static ContactTable {
+    static T: OnceLock<ContactTable> = OnceLock::new();
+    T.get_or_init(|| {
+        let mut p = ContactTableParams::default();
+        if !RELEASE {
+            p.grid.step = 0.2e-3;
+        }
+        ContactTable::build(&setup().geometry().unwrap(), &p).unwrap()
+    })
+}
+
+fn creep_table() -> &'static CreepTable {
+    static T: OnceLock<CreepTable> = OnceLock::new();
+    T.get_or_init(|| {
+        if RELEASE {
+            CreepTable::build::<30, 30>(&CreepGrid::default()).unwrap()
+        } else {
+            CreepTable::build::<20, 20>(&CreepGrid::coarse()).unwrap()
+        }
+    })
+}
+
+fn tables() -> SimTables<'static> {
+    SimTables {
+        contact: contact_table(),
+        creep: creep_table(),
+        material: Material::default(),
+    }
+}
+
+fn coach() -> VehicleParams {
+    VehicleParams::read(&fixture("vehicles/coach.toml")).unwrap()
+}
+
+fn step() -> f64 {
+    if RELEASE {
+        DEFAULT_STEP
+    } else {
+        5e-4
+    }
+}
+
+/// Mean of `f(record)` over the records of `wheel`'s first contact with `s_c` in `[from, to]`.
+fn mean_over(recs: &[SampleRecord], wheel: &str, start: f64, from: f64, to: f64) -> (f64, f64) {
+    let sel: Vec<&SampleRecord> = recs
+        .iter()
+        .filter(|r| r.wheel == wheel && r.contact == 0)
+        .filter(|r| (from..=to).contains(&(start + r.distance)))
+        .collect();
+    assert!(sel.len() > 3, "too few samples for {wheel}");
+    let n = sel.len() as f64;
+    (
+        sel.iter().map(|r| r.eta).sum::<f64>() / n,
+        sel.iter().map(|r| r.yaw).sum::<f64>() / n,
+    )
+}
+
+#[test]
+fn params_parse_and_validation_errors() {
+    let p = coach();
+    assert_eq!(p.mass.car_body, 32000.0);
+    assert_eq!(p.geometry.semi_wheelbase, 1.28);
+    let text = std::fs::read_to_string(fixture("vehicles/coach.toml")).unwrap();
+    let bad = text.replace("ky = 3.9e6", "ky = -3.9e6");
+    let e = format!(
+        "{:#}",
+        VehicleParams::from_toml_str(&bad, "x.toml").unwrap_err()
+    );
+    assert!(e.contains("primary.ky"), "{e}");
+    let bad = text.replace("friction = 0.3", "friction = 0.3\nfricton = 0.2");
+    let e = format!(
+        "{:#}",
+        VehicleParams::from_toml_str(&bad, "x.toml").unwrap_err()
+    );
+    assert!(e.contains("fricton"), "{e}");
+    let bad = text.replace("semi_wheelbase = 1.28", "");
+    let e = format!(
+        "{:#}",
+        VehicleParams::from_toml_str(&bad, "x.toml").unwrap_err()
+    );
+    assert!(e.contains("semi_wheelbase"), "{e}");
+}
+
+#[test]
+fn straight_track_stays_centred() {
+    let tc = TypeCurve::parse("radius=straight,speed=65,length=40,entry=10,exit=10").unwrap();
+    let layout = TrackLayout::new(&tc).unwrap();
+    let opts = SimOptions {
+        step: step(),
+        ..SimOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let recs = simulate(&coach(), &layout, None, tables(), &opts).unwrap();
+    eprintln!("straight 60 m: {:?}, {} records", t0.elapsed(), recs.len());
+    let q0 = coach().total_mass() * 9.81 / 8.0;
+    // S1002 on UIC60 1:40 has two-point contact in the centred position (y_wheel ≈ −7.4 and
+    // +3.2 mm): the two contacts of a wheel roll on different radii and carry opposite
+    // longitudinal and equal spin-induced lateral creep forces, so single contact forces are not
+    // zero; the net wheel–rail force and yaw moment on every wheelset are.
+    let (mut ymax, mut fmax, mut mmax, mut cmax) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+    let mut vertical = std::collections::BTreeMap::new();
+    let mut net = std::collections::BTreeMap::new();
+    for r in &recs {
+        ymax = ymax.max(r.eta.abs());
+        let c = &r.result;
+        cmax = cmax.max(c.force[0].abs()).max(c.force[1].abs());
+        assert!(c.angle < 0.1, "{r:?}");
+        *vertical
+            .entry((r.distance.to_bits(), r.wheel))
+            .or_insert(0.0) += c.normal * c.angle.cos();
+        let sigma = if r.wheel.ends_with('L') { 1.0 } else { -1.0 };
+        let (sg, cg) = (c.angle.sin(), c.angle.cos());
+        let e = net
+            .entry((r.distance.to_bits(), &r.wheel[..1]))
+            .or_insert((0.0, 0.0));
+        e.0 += sigma * (c.force[1] * cg - c.normal * sg);
+        e.1 += sigma * (-(0.75 + c.y_wheel) * c.force[0] + c.force[2] * cg);
+    }
+    for v in vertical.values() {
+        assert!((v - q0).abs() < 1e-6 * q0, "wheel load {v} vs {q0}");
+    }
+    for (fy, mz) in net.values() {
+        fmax = fmax.max(fy.abs());
+        mmax = mmax.max(mz.abs());
+    }
+    eprintln!(
+        "straight: max |y| {ymax:.3e} m, largest single creep force {cmax:.0} N, \
+         net wheelset force {fmax:.3e} N, yaw moment {mmax:.3e} N·m"
+    );
+    assert!(ymax < 1e-5, "max |y| = {ymax}");
+    assert!(fmax < 1e-6 * q0, "net lateral force {fmax} N");
+    assert!(mmax < 1e-6 * q0, "net yaw moment {mmax} N·m");
+}
+
+struct CurveRun {
+    layout: TrackLayout,
+    records: Vec<SampleRecord>,
+    /// Car-body range over which all bodies are on the circle, after the settling length.
+    window: (f64, f64),
+}
+
+fn curve_layout() -> TrackLayout {
+    let len = if RELEASE { 120 } else { 70 };
+    let tc = TypeCurve::parse(&format!(
+        "radius=300,speed=65,cant=60,length={len},entry=10,exit=10"
+    ))
+    .unwrap();
+    TrackLayout::new(&tc).unwrap()
+}
+
+fn run_curve(h: f64) -> (Vec<SampleRecord>, std::time::Duration) {
+    let layout = curve_layout();
+    let b = layout.boundaries();
+    let opts = SimOptions {
+        step: h,
+        end: Some(b[2] - 12.0),
+        ..SimOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = simulate(&coach(), &layout, None, tables(), &opts).unwrap();
+    (r, t0.elapsed())
+}
+
+fn curve_run() -> &'static CurveRun {
+    static R: OnceLock<CurveRun> = OnceLock::new();
+    R.get_or_init(|| {
+        let layout = curve_layout();
+        let (records, dt) = run_curve(step());
+        let b = layout.boundaries();
+        let simulated = b[2] - 12.0;
+        eprintln!(
+            "curve run: {simulated:.1} m in {dt:?} ({:.2} s per km), {} records",
+            dt.as_secs_f64() / simulated * 1000.0,
+            records.len()
+        );
+        let window = (b[2] - 12.0 - if RELEASE { 50.0 } else { 25.0 }, b[2] - 12.0);
+        CurveRun {
+            layout,
+            records,
+            window,
+        }
+    })
+}
+
+#[test]
+fn curve_leading_wheelset_flanges_and_matches_oracle() {
+    let run = curve_run();
+    assert!(run.layout.cant_deficiency(run.layout.speed()) > 0.0);
+    let (from, to) = run.window;
+    let t0 = std::time::Instant::now();
+    let qs = curving_equilibrium(
+        &coach(),
+        &run.layout,
+        tables(),
+        10,
+        &OracleOptions::default(),
+    )
+    .unwrap();
+    eprintln!("oracle q {:?}", qs.q);
+    eprintln!(
+        "oracle: {} iterations, residual {:.2e}, {:?}",
+        qs.iterations,
+        qs.residual,
+        t0.elapsed()
+    );
+    assert!(qs.residual < 1e-8, "oracle residual {}", qs.residual);
+    let mut means = Vec::new();
+    for w in 0..4 {
+        let name = WHEEL_NAMES[2 * w];
+        let (y, psi) = mean_over(&run.records, name, 0.0, from, to);
+        let (yo, po) = (qs.q[2 * w], qs.q[2 * w + 1]);
+        eprintln!(
+            "wheelset {}: y {:.4} mm (oracle {:.4}), yaw {:.4} mrad (oracle {:.4})",
+            w + 1,
+            y * 1e3,
+            yo * 1e3,
+            psi * 1e3,
+            po * 1e3
+        );
+        means.push((y, psi, yo, po));
+    }
+    // Leading wheelset: outer (right, left curve) wheel in flange contact, large angle of attack
+    // (wheelset yawed toward the outer rail: ψ < 0 in a left curve).
+    let lead_outer: Vec<&SampleRecord> = run
+        .records
+        .iter()
+        .filter(|r| r.wheel == "1R" && (from..=to).contains(&r.distance))
+        .collect();
+    let flange = lead_outer
+        .iter()
+        .filter(|r| r.result.angle > 0.5)
+        .map(|r| r.result.normal)
+        .fold(0.0_f64, f64::max);
+    eprintln!("leading outer wheel: largest flange normal force {flange:.0} N");
+    assert!(flange > 5e3, "no flange contact on 1R");
+    let (y1, p1, _, _) = means[0];
+    let (y4, _, _, _) = means[3];
+    let (y2, _, _, _) = means[1];
+    assert!(y1 < -5e-3, "leading wheelset y = {y1}");
+    assert!(p1 < -1e-3 && p1 > -15e-3, "leading angle of attack {p1}");
+    assert!(y4.abs() < y1.abs() && y2.abs() < y1.abs());
+    // Against the oracle: lateral displacement within 2 % (+ 0.05 mm) and angle of attack within
+    // 3 % (+ 0.05 mrad) for every wheelset.
+    for (w, &(y, psi, yo, po)) in means.iter().enumerate() {
+        assert!(
+            (y - yo).abs() <= 0.02 * yo.abs() + 5e-5,
+            "wheelset {}: y {y} vs oracle {yo}",
+            w + 1
+        );
+        assert!(
+            (psi - po).abs() <= 0.03 * po.abs() + 5e-5,
+            "wheelset {}: yaw {psi} vs oracle {po}",
+            w + 1
+        );
+    }
+}
+
+#[test]
+fn halving_the_step_converges() {
+    // Coarse step vs half of it on the same curve (release: 0.4 vs 0.2 ms; debug 1 vs 0.5 ms).
+    let h = 2.0 * step();
+    let (coarse, _) = run_curve(h);
+    let fine = &curve_run().records;
+    assert_eq!(coarse.len(), fine.len());
+    let (mut dy, mut dpsi, mut dn) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for (a, b) in coarse.iter().zip(fine) {
+        assert_eq!(a.wheel, b.wheel);
+        assert_eq!(a.contact, b.contact);
+        dy = dy.max((a.eta - b.eta).abs());
+        dpsi = dpsi.max((a.yaw - b.yaw).abs());
+        dn = dn.max((a.result.normal - b.result.normal).abs());
+    }
+    eprintln!(
+        "step {h} vs {}: max |Δy| {:.3e} mm, |Δψ| {:.3e} mrad, |ΔN| {:.1} N",
+        step(),
+        dy * 1e3,
+        dpsi * 1e3,
+        dn
+    );
+    assert!(dy < 0.05e-3, "Δy {dy}");
+    assert!(dpsi < 0.05e-3, "Δψ {dpsi}");
+}
+
+#[test]
+fn same_input_gives_bit_identical_output() {
+    let tc = TypeCurve::parse("radius=straight,speed=80,length=20,entry=5,exit=5").unwrap();
+    let layout = TrackLayout::new(&tc).unwrap();
+    let irr = Irregularity::synthesize(
+        IrregularityLevel::High,
+        layout.total_length() + 40.0,
+        0.25,
+        7,
+        WavelengthBand::default(),
+    )
+    .unwrap();
+    let opts = SimOptions {
+        step: step(),
+        ..SimOptions::default()
+    };
+    let csv = || {
+        let r = simulate(&coach(), &layout, Some(&irr), tables(), &opts).unwrap();
+        let mut out = Vec::new();
+        write_csv(&mut out, &r).unwrap();
+        (r, String::from_utf8(out).unwrap())
+    };
+    let (r1, a) = csv();
+    let (_, b) = csv();
+    assert_eq!(a, b);
+    assert!(a.starts_with(CSV_HEADER));
+    // The irregularity excites the wheelsets.
+    let ymax = r1.iter().map(|r| r.eta.abs()).fold(0.0, f64::max);
+    eprintln!("irregular straight: max |y| {:.3} mm", ymax * 1e3);
+    assert!(ymax > 1e-4);
+}
