@@ -364,3 +364,48 @@ fn same_input_gives_bit_identical_output() {
     eprintln!("irregular straight: max |y| {:.3} mm", ymax * 1e3);
     assert!(ymax > 1e-4);
 }
+
+/// The quasi-static solution of a right curve mirrors that of the left curve (`y, ψ → −y, −ψ`;
+/// the contact table is mirror-symmetric to ~4e-8 m).
+#[test]
+fn right_curve_mirrors_left_curve() {
+    let tc = TypeCurve::parse("radius=300,speed=65,cant=60,length=70,entry=10,exit=10").unwrap();
+    let left = TrackLayout::new(&tc).unwrap();
+    let right =
+        TrackLayout::with_direction(&tc, wearcore_cli::sim::track::CurveDirection::Right).unwrap();
+    let o = OracleOptions::default();
+    let a = curving_equilibrium(&coach(), &left, tables(), 10, &o).unwrap();
+    let b = curving_equilibrium(&coach(), &right, tables(), 10, &o).unwrap();
+    let d = (0..NDOF)
+        .map(|i| (a.q[i] + b.q[i]).abs())
+        .fold(0.0, f64::max);
+    eprintln!("left/right mirror: max |q_left + q_right| = {d:.3e}");
+    assert!(d < 1e-6, "{:?} vs {:?}", a.q, b.q);
+}
+
+/// Stability scan of the fixed step (run with `--ignored`; figures in docs/simulation.md).
+#[test]
+#[ignore]
+fn step_scan() {
+    let (reference, _) = run_curve(1e-4);
+    for h in [2e-4, 5e-4, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3] {
+        let layout = curve_layout();
+        let b = layout.boundaries();
+        let opts = SimOptions {
+            step: h,
+            end: Some(b[2] - 12.0),
+            ..SimOptions::default()
+        };
+        match simulate(&coach(), &layout, None, tables(), &opts) {
+            Ok(r) => {
+                let dy = r
+                    .iter()
+                    .zip(&reference)
+                    .map(|(a, b)| (a.eta - b.eta).abs())
+                    .fold(0.0, f64::max);
+                eprintln!("h = {h}: max |Δy| vs 0.1 ms = {:.3e} mm", dy * 1e3);
+            }
+            Err(e) => eprintln!("h = {h}: {e}"),
+        }
+    }
+}

@@ -17,7 +17,7 @@ pub struct OracleOptions {
     pub max_iterations: usize,
     /// Convergence: largest position update [m or rad] (default 1e-11).
     pub tolerance: f64,
-    /// Finite-difference step of the Jacobian [m or rad] (default 1e-8).
+    /// Finite-difference step of the Jacobian [m or rad] (default 1e-6).
     pub fd_step: f64,
 }
 
@@ -26,7 +26,7 @@ impl Default for OracleOptions {
         Self {
             max_iterations: 100,
             tolerance: 1e-11,
-            fd_step: 1e-8,
+            fd_step: 1e-6,
         }
     }
 }
@@ -68,10 +68,11 @@ fn solve(mut a: [[f64; NDOF]; NDOF], mut b: [f64; NDOF]) -> Result<[f64; NDOF]> 
         }
         a.swap(c, p);
         b.swap(c, p);
+        let pivot = a[c];
         for r in c + 1..NDOF {
-            let m = a[r][c] / a[c][c];
-            for k in c..NDOF {
-                a[r][k] -= m * a[c][k];
+            let m = a[r][c] / pivot[c];
+            for (x, p) in a[r].iter_mut().zip(pivot.iter()).skip(c) {
+                *x -= m * p;
             }
             b[r] -= m * b[c];
         }

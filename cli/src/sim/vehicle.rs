@@ -46,7 +46,7 @@ use serde::Deserialize;
 use wearcore::hertz::Material;
 use wearcore::math;
 
-use super::tables::{split_load, ContactTable, CreepTable, LoadBasis, STATE_POINTS};
+use super::tables::{split_load, ContactTable, CreepTable, LoadBasis, TablePoint, STATE_POINTS};
 use super::track::{Irregularity, TrackLayout, GRAVITY};
 
 /// Number of degrees of freedom.
@@ -341,6 +341,8 @@ pub struct WheelsetResult {
     pub moment_z: f64,
     /// `true` if the contact table was evaluated outside its grid.
     pub out_of_range: bool,
+    /// Spin radius `r_s = V/Ω` of the freely rolling wheelset [m] (pitch equilibrium).
+    pub spin_radius: f64,
 }
 
 /// The assembled model: parameters, track, tables. See the module docs.
@@ -460,55 +462,150 @@ impl<'a> Vehicle<'a> {
             out_of_range: state.out_of_range,
             ..WheelsetResult::default()
         };
+        // Loaded contacts of both wheels: (wheel, point, load, a, b).
+        let mut list = [(0usize, TablePoint::default(), 0.0, 0.0, 0.0); 2 * STATE_POINTS];
+        let mut cnt = 0;
         for (k, ws) in state.wheels.iter().enumerate() {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
             let q = self.wheel_load - sigma * dq;
             if q <= 0.0 {
-                bail!("wheel {} unloaded (quasi-static load transfer exceeds the static load) at s = {s:.3} m", k);
+                bail!(
+                    "wheel {} unloaded (quasi-static load transfer exceeds the static load) at s = {s:.3} m",
+                    if k == 0 { "left" } else { "right" }
+                );
             }
             let split = split_load(ws, q, LoadBasis::Vertical)?;
-            let wr = &mut out.wheels[k];
             for (pt, &n) in ws.points().iter().zip(split.loads()) {
-                if n <= 0.0 {
-                    continue;
+                if n > 0.0 {
+                    let c3 = math::cbrt(n);
+                    if let Some(slot) = list.get_mut(cnt) {
+                        *slot = (k, *pt, n, pt.hertz_a1 * c3, pt.hertz_b1 * c3);
+                        cnt += 1;
+                    }
                 }
-                let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
-                let arm = b0 + pt.y_wheel;
-                let [xi, eta, phi] = creepages(
+            }
+        }
+        let list = &list[..cnt];
+        // Creep forces for the wheelset spin Ω = V/r_s; returns Σ r_i Fx_i (the pitch moment).
+        let mut forces = [[0.0; 3]; 2 * STATE_POINTS];
+        let mut creeps = [[0.0; 3]; 2 * STATE_POINTS];
+        let eval = |r_s: f64,
+                    forces: &mut [[f64; 3]; 2 * STATE_POINTS],
+                    creeps: &mut [[f64; 3]; 2 * STATE_POINTS]|
+         -> Result<f64> {
+            let mut m = 0.0;
+            for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
+                let sigma = if k == 0 { 1.0 } else { -1.0 };
+                let c = creepages(
                     sigma,
-                    arm,
+                    b0 + pt.y_wheel,
                     pt.rolling_radius,
-                    r0,
+                    r_s,
                     pt.angle,
                     [dy, psi, dpsi],
                     v,
                     kappa,
                 );
-                let c3 = math::cbrt(n);
-                let (a, b) = (pt.hertz_a1 * c3, pt.hertz_b1 * c3);
-                let f = self.tables.creep.lookup(
+                let f = self
+                    .tables
+                    .creep
+                    .lookup(a, b, n, p.friction, c, &self.tables.material)?;
+                forces[i] = [f.fx, f.fy, f.mz];
+                creeps[i] = c;
+                m += pt.rolling_radius * f.fx;
+            }
+            Ok(m)
+        };
+        // Free rolling (docs/simulation.md): the spin radius r_s solves Σ r_i Fx_i = 0; Σ r Fx
+        // increases monotonically with Ω = V/r_s. Illinois regula falsi on u = r0/r_s − 1.
+        let r_s = {
+            let tol = 1e-7 * self.wheel_load * r0;
+            let mut g = |u: f64| eval(r0 / (1.0 + u), &mut forces, &mut creeps);
+            let (mut ua, mut ga) = (0.0, g(0.0)?);
+            if ga.abs() <= tol || list.is_empty() {
+                r0
+            } else {
+                // Linear-theory slope dΣrFx/du ≈ Σ r² G a b C11 / r0 (C11 ≈ 4.5) as first step.
+                let gm = self.tables.material.shear_modulus;
+                let slope: f64 = list
+                    .iter()
+                    .map(|&(_, pt, _, a, b)| {
+                        pt.rolling_radius * pt.rolling_radius * gm * a * b * 4.5
+                    })
+                    .sum::<f64>()
+                    / r0;
+                let mut ub = -ga / slope;
+                let mut gb = g(ub)?;
+                let mut guard = 0;
+                // Secant steps (limited) until the root is bracketed.
+                while gb * ga > 0.0 && gb.abs() > tol {
+                    let sec = if gb != ga {
+                        ub - gb * (ub - ua) / (gb - ga)
+                    } else {
+                        f64::NAN
+                    };
+                    let dir = ub - ua;
+                    let un = if sec.is_finite() && (sec - ub) * dir > 0.0 {
+                        ub + (sec - ub).clamp(-4.0 * dir.abs(), 4.0 * dir.abs())
+                    } else {
+                        ub + 2.0 * dir
+                    };
+                    ua = ub;
+                    ga = gb;
+                    ub = un;
+                    gb = g(ub)?;
+                    guard += 1;
+                    if guard > 60 || ub.abs() > 0.5 {
+                        bail!("wheelset spin: no pitch equilibrium at s = {s:.3} m");
+                    }
+                }
+                // Illinois regula falsi in the bracket.
+                let mut side = 0;
+                let mut u = ub;
+                let mut g_u = gb;
+                for _ in 0..100 {
+                    if g_u.abs() <= tol || (ub - ua).abs() < 1e-15 {
+                        break;
+                    }
+                    u = ub - gb * (ub - ua) / (gb - ga);
+                    g_u = g(u)?;
+                    if g_u * gb < 0.0 {
+                        ua = ub;
+                        ga = gb;
+                        side = 0;
+                    } else {
+                        if side == 1 {
+                            ga *= 0.5;
+                        }
+                        side = 1;
+                    }
+                    ub = u;
+                    gb = g_u;
+                }
+                r0 / (1.0 + u)
+            }
+        };
+        // `forces`/`creeps` hold the last evaluation, which is the one at `r_s`.
+        out.spin_radius = r_s;
+        for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
+            let sigma = if k == 0 { 1.0 } else { -1.0 };
+            let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
+            let f = forces[i];
+            out.force_y += -sigma * n * sg + sigma * f[1] * cg;
+            out.moment_z += -sigma * (b0 + pt.y_wheel) * f[0] + sigma * f[2] * cg;
+            let wr = &mut out.wheels[k];
+            if let Some(c) = wr.contacts.get_mut(wr.n) {
+                *c = ContactResult {
+                    normal: n,
+                    creep: creeps[i],
+                    force: f,
+                    y_wheel: pt.y_wheel,
+                    angle: pt.angle,
+                    rolling_radius: pt.rolling_radius,
                     a,
                     b,
-                    n,
-                    p.friction,
-                    [xi, eta, phi],
-                    &self.tables.material,
-                )?;
-                out.force_y += -sigma * n * sg + sigma * f.fy * cg;
-                out.moment_z += -sigma * arm * f.fx + sigma * f.mz * cg;
-                if let Some(c) = wr.contacts.get_mut(wr.n) {
-                    *c = ContactResult {
-                        normal: n,
-                        creep: [xi, eta, phi],
-                        force: [f.fx, f.fy, f.mz],
-                        y_wheel: pt.y_wheel,
-                        angle: pt.angle,
-                        rolling_radius: pt.rolling_radius,
-                        a,
-                        b,
-                    };
-                    wr.n += 1;
-                }
+                };
+                wr.n += 1;
             }
         }
         Ok(out)
@@ -542,6 +639,15 @@ impl<'a> Vehicle<'a> {
         // Wheel–rail forces.
         for w in 0..4 {
             let r = self.wheelset_contact(s[w], q[2 * w], q[2 * w + 1], v[2 * w], v[2 * w + 1])?;
+            if r.out_of_range {
+                bail!(
+                    "wheelset {} at s = {:.3} m: lateral displacement {:.2} mm relative to the rails \
+                     lies outside the contact table (flange climbing, or an unstable step)",
+                    w + 1,
+                    s[w],
+                    (q[2 * w] - self.alignment(s[w])) * 1e3
+                );
+            }
             f[2 * w] += r.force_y;
             f[2 * w + 1] += r.moment_z;
             if let Some(c) = contacts.as_deref_mut() {
@@ -617,7 +723,8 @@ impl<'a> Vehicle<'a> {
 }
 
 /// Creepages `[ξ, η, φ]` of one contact in the field-side patch frame of wheel `sigma` (+1 left,
-/// −1 right): lateral arm `arm = b0 + y_wheel`, rolling radius `r`, nominal radius `r0`, contact
+/// −1 right): lateral arm `arm = b0 + y_wheel`, rolling radius `r`, spin radius `r0 = V/Ω` of the
+/// wheelset (the nominal radius for a wheelset spinning at `V/r_nominal`), contact
 /// angle `gamma`, wheelset `[ẏ, ψ, ψ̇]` relative to the track, speed `v`, track curvature `kappa`
 /// (module docs; derivation in docs/simulation.md).
 #[allow(clippy::too_many_arguments)]
