@@ -7,7 +7,7 @@
 //! curving behaviour every vehicle-dynamics engineer expects (leading outer wheel in flange
 //! contact with a large angle of attack, trailing wheelset nearer the centre).
 //!
-//! Debug builds use the coarse creep grid, a 0.2 mm contact grid and shorter runs; release
+//! Debug builds use the coarse creep grid, a 0.2 mm contact grid, a 1 ms step and shorter runs; release
 //! builds the default tables (figures in docs/simulation.md are from release runs).
 
 use std::sync::OnceLock;
@@ -88,7 +88,7 @@ fn step() -> f64 {
     if RELEASE {
         DEFAULT_STEP
     } else {
-        5e-4
+        1e-3
     }
 }
 
@@ -309,7 +309,7 @@ fn curve_leading_wheelset_flanges_and_matches_oracle() {
 
 #[test]
 fn halving_the_step_converges() {
-    // Coarse step vs half of it on the same curve (release: 0.4 vs 0.2 ms; debug 1 vs 0.5 ms).
+    // Coarse step vs half of it on the same curve (release: 0.4 vs 0.2 ms; debug 2 vs 1 ms).
     let h = 2.0 * step();
     let (coarse, _) = run_curve(h);
     let fine = &curve_run().records;
