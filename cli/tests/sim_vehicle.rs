@@ -256,6 +256,36 @@ fn curve_leading_wheelset_flanges_and_matches_oracle() {
         t0.elapsed()
     );
     assert!(qs.residual < 1e-8, "oracle residual {}", qs.residual);
+    // Global balance of the solution (internal suspension forces cancel): the wheel–rail lateral
+    // forces carry m_tot a_u, and their yaw moments about the car-body centre sum to zero (the
+    // pseudo-forces are symmetric about it on the circle).
+    let p = coach();
+    let au = run.layout.uncompensated_lateral_acceleration(qs.s_c);
+    let x = [9.5 + 1.28, 9.5 - 1.28, -9.5 + 1.28, -9.5 - 1.28];
+    let fy: f64 = qs.contacts.iter().map(|c| c.force_y).sum();
+    let mz: f64 = qs
+        .contacts
+        .iter()
+        .zip(x)
+        .map(|(c, x)| c.moment_z + x * c.force_y)
+        .sum();
+    eprintln!(
+        "oracle balance: Σ Fy = {fy:.2} N vs m a_u = {:.2} N, Σ Mz = {mz:.3e} N·m",
+        p.total_mass() * au
+    );
+    assert!((fy - p.total_mass() * au).abs() < 1e-6 * p.total_mass() * au);
+    assert!(mz.abs() < 1e-6 * p.total_mass() * au);
+    // Free rolling: Σ r Fx = 0 per wheelset and sample (tolerance of the spin iteration 1e-7 Q0 r0).
+    let q0 = p.total_mass() * 9.81 / 8.0;
+    let mut pitch = std::collections::BTreeMap::new();
+    for r in &run.records {
+        *pitch
+            .entry((r.distance.to_bits(), &r.wheel[..1]))
+            .or_insert(0.0) += r.result.rolling_radius * r.result.force[0];
+    }
+    let worst = pitch.values().fold(0.0_f64, |m, v| m.max(v.abs()));
+    eprintln!("free rolling: max |Σ r Fx| = {worst:.3e} N·m");
+    assert!(worst <= 1e-7 * q0 * 0.46 * 1.0001);
     let mut means = Vec::new();
     for w in 0..4 {
         let name = WHEEL_NAMES[2 * w];

@@ -29,11 +29,12 @@
 //! to the rails (minus the lateral alignment irregularity), normal loads by [`split_load`]
 //! (vertical basis), creepages (field-side patch frame of every wheel, σ = +1 left, −1 right):
 //!
-//! * `ξ = 1 − r/r0 − σ b (ψ̇/V + κ)`,
+//! * `ξ = 1 − r/r_s − σ b (ψ̇/V + κ)`,
 //! * `η = σ (ẏ − V ψ)/(V cos γ)`,
-//! * `φ = −sin γ / r0 + σ (ψ̇/V + κ) cos γ`,
+//! * `φ = −sin γ / r_s + σ (ψ̇/V + κ) cos γ`,
 //!
-//! with the lateral arm `b = b0 + y_wheel`; creep forces by [`CreepTable::lookup`] with the Hertz
+//! with the lateral arm `b = b0 + y_wheel` and the spin radius `r_s = V/Ω` of the freely rolling
+//! wheelset (pitch equilibrium `Σ r_i Fx_i = 0` over its contacts, solved per evaluation); creep forces by [`CreepTable::lookup`] with the Hertz
 //! semi-axes `a = a1 N^{1/3}`, `b = b1 N^{1/3}`. Derivation and sign checks: docs/simulation.md.
 //! Track-frame forces on the wheelset: lateral `−σ N sin γ + σ F_y cos γ`, yaw moment
 //! `−σ b F_x + σ M_z cos γ`.
