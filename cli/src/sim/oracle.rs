@@ -15,9 +15,9 @@ use super::vehicle::{SimTables, Vehicle, VehicleParams, WheelsetResult, NDOF};
 pub struct OracleOptions {
     /// Largest number of Newton iterations (default 100).
     pub max_iterations: usize,
-    /// Convergence: largest position update [m or rad] (default 1e-11).
+    /// Convergence: largest position update \[m or rad\] (default 1e-11).
     pub tolerance: f64,
-    /// Finite-difference step of the Jacobian [m or rad] (default 1e-6).
+    /// Finite-difference step of the Jacobian \[m or rad\] (default 1e-6).
     pub fd_step: f64,
 }
 
@@ -34,7 +34,7 @@ impl Default for OracleOptions {
 /// Result of [`quasi_static`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct QuasiStatic {
-    /// Car-body track coordinate of the solution [m].
+    /// Car-body track coordinate of the solution \[m\].
     pub s_c: f64,
     /// Equilibrium positions (state order of [`Vehicle`]).
     pub q: [f64; NDOF],

@@ -7,9 +7,9 @@
 //! track-following frame at its **own** track coordinate: body `i` sits at `s_c + x_i`, where
 //! `s_c` is the car-body centre and `x_i` its fixed longitudinal offset (wheelsets
 //! `L + a, L − a, −L + a, −L − a`, bogies `±L`, car body 0; `L` bogie semi-distance, `a`
-//! semi-wheelbase). State (index in brackets): wheelset `i = 0..4` lateral `y` [2i] and yaw `ψ`
-//! [2i+1]; bogie `j = 0..2` lateral [8+2j] and yaw [9+2j]; car body lateral [12], yaw [13] and
-//! roll [14] (roll about +x lifts the left side). Positions are relative to the track centre
+//! semi-wheelbase). State (index in brackets): wheelset `i = 0..4` lateral `y` \[2i\] and yaw `ψ`
+//! \[2i+1\]; bogie `j = 0..2` lateral \[8+2j\] and yaw \[9+2j\]; car body lateral \[12\], yaw \[13\] and
+//! roll \[14\] (roll about +x lifts the left side). Positions are relative to the track centre
 //! line; yaw is relative to the local track tangent. Wheelset roll and vertical position follow
 //! from the contact constraint (the table's geometry functions) and carry no inertia. Bogie roll,
 //! bounce and pitch and car-body bounce and pitch are not modelled.
@@ -52,12 +52,12 @@ use super::track::{Irregularity, TrackLayout, GRAVITY};
 
 /// Number of degrees of freedom.
 pub const NDOF: usize = 15;
-/// Default integration step [s] (classical RK4).
+/// Default integration step \[s\] (classical RK4).
 pub const DEFAULT_STEP: f64 = 2e-4;
 /// Wheel names in output order (leading wheelset first).
 pub const WHEEL_NAMES: [&str; 8] = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"];
 
-/// Masses [kg].
+/// Masses \[kg\].
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Masses {
@@ -69,7 +69,7 @@ pub struct Masses {
     pub wheelset: f64,
 }
 
-/// Moments of inertia [kg·m²] about the body's centre of gravity.
+/// Moments of inertia \[kg·m²\] about the body's centre of gravity.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Inertias {
@@ -87,19 +87,19 @@ pub struct Inertias {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Primary {
-    /// Longitudinal stiffness [N/m].
+    /// Longitudinal stiffness \[N/m\].
     pub kx: f64,
-    /// Lateral stiffness [N/m].
+    /// Lateral stiffness \[N/m\].
     pub ky: f64,
-    /// Vertical stiffness [N/m] (validated; does not enter the 15-DOF model).
+    /// Vertical stiffness \[N/m\] (validated; does not enter the 15-DOF model).
     pub kz: f64,
-    /// Longitudinal damping [N·s/m].
+    /// Longitudinal damping \[N·s/m\].
     pub cx: f64,
-    /// Lateral damping [N·s/m].
+    /// Lateral damping \[N·s/m\].
     pub cy: f64,
-    /// Vertical damping [N·s/m] (validated; does not enter the 15-DOF model).
+    /// Vertical damping \[N·s/m\] (validated; does not enter the 15-DOF model).
     pub cz: f64,
-    /// Lateral semi-spacing of the axle boxes [m].
+    /// Lateral semi-spacing of the axle boxes \[m\].
     pub semi_spacing: f64,
 }
 
@@ -107,25 +107,25 @@ pub struct Primary {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Secondary {
-    /// Longitudinal stiffness per side [N/m].
+    /// Longitudinal stiffness per side \[N/m\].
     pub kx: f64,
-    /// Lateral stiffness per side [N/m].
+    /// Lateral stiffness per side \[N/m\].
     pub ky: f64,
-    /// Vertical stiffness per side [N/m] (car-body roll).
+    /// Vertical stiffness per side \[N/m\] (car-body roll).
     pub kz: f64,
-    /// Vertical damping per side [N·s/m] (car-body roll).
+    /// Vertical damping per side \[N·s/m\] (car-body roll).
     pub cz: f64,
-    /// Lateral damper, one per bogie [N·s/m].
+    /// Lateral damper, one per bogie \[N·s/m\].
     pub lateral_damper: f64,
-    /// Yaw damper, one per side [N·s/m].
+    /// Yaw damper, one per side \[N·s/m\].
     pub yaw_damper: f64,
-    /// Lateral semi-spacing of the yaw dampers [m].
+    /// Lateral semi-spacing of the yaw dampers \[m\].
     pub yaw_damper_semi_spacing: f64,
-    /// Lateral semi-spacing of the secondary springs [m].
+    /// Lateral semi-spacing of the secondary springs \[m\].
     pub semi_spacing: f64,
 }
 
-/// Dimensions [m].
+/// Dimensions \[m\].
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Dimensions {
@@ -251,7 +251,7 @@ impl VehicleParams {
         Ok(())
     }
 
-    /// Total mass [kg].
+    /// Total mass \[kg\].
     pub fn total_mass(&self) -> f64 {
         self.mass.car_body + 2.0 * self.mass.bogie + 4.0 * self.mass.wheelset
     }
@@ -271,13 +271,13 @@ pub struct SimTables<'a> {
 /// Options of [`simulate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimOptions {
-    /// Integration step [s] (default [`DEFAULT_STEP`]).
+    /// Integration step \[s\] (default [`DEFAULT_STEP`]).
     pub step: f64,
-    /// Track coordinate of the car-body centre at `t = 0` [m] (default 0).
+    /// Track coordinate of the car-body centre at `t = 0` \[m\] (default 0).
     pub start: f64,
-    /// Track coordinate of the car-body centre at the end [m] (default: the layout's length).
+    /// Track coordinate of the car-body centre at the end \[m\] (default: the layout's length).
     pub end: Option<f64>,
-    /// Running distance between samples [m] (default: one wheel revolution `2π r0`).
+    /// Running distance between samples \[m\] (default: one wheel revolution `2π r0`).
     pub sample_spacing: Option<f64>,
 }
 
@@ -295,21 +295,21 @@ impl Default for SimOptions {
 /// One loaded contact of a wheel (patch frame: x rolling, y toward the wheel's field side).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ContactResult {
-    /// Normal force [N].
+    /// Normal force \[N\].
     pub normal: f64,
     /// Creepages `[ξ, η, φ]` (φ in 1/m).
     pub creep: [f64; 3],
-    /// Creep forces on the wheel `[Fx, Fy, Mz]` [N, N, N·m] (field-side patch frame).
+    /// Creep forces on the wheel `[Fx, Fy, Mz]` \[N, N, N·m\] (field-side patch frame).
     pub force: [f64; 3],
-    /// Contact position on the wheel profile [m].
+    /// Contact position on the wheel profile \[m\].
     pub y_wheel: f64,
-    /// Contact angle γ [rad].
+    /// Contact angle γ \[rad\].
     pub angle: f64,
-    /// Rolling radius [m].
+    /// Rolling radius \[m\].
     pub rolling_radius: f64,
-    /// Hertz semi-axis in the rolling direction [m].
+    /// Hertz semi-axis in the rolling direction \[m\].
     pub a: f64,
-    /// Hertz lateral semi-axis [m].
+    /// Hertz lateral semi-axis \[m\].
     pub b: f64,
 }
 
@@ -332,17 +332,17 @@ impl WheelResult {
 /// Wheel–rail state of one wheelset.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelsetResult {
-    /// Track coordinate [m].
+    /// Track coordinate \[m\].
     pub s: f64,
     /// `[left, right]`.
     pub wheels: [WheelResult; 2],
-    /// Total lateral wheel–rail force on the wheelset (track frame) [N].
+    /// Total lateral wheel–rail force on the wheelset (track frame) \[N\].
     pub force_y: f64,
-    /// Total wheel–rail yaw moment on the wheelset [N·m].
+    /// Total wheel–rail yaw moment on the wheelset \[N·m\].
     pub moment_z: f64,
     /// `true` if the contact table was evaluated outside its grid.
     pub out_of_range: bool,
-    /// Spin radius `r_s = V/Ω` of the freely rolling wheelset [m] (pitch equilibrium).
+    /// Spin radius `r_s = V/Ω` of the freely rolling wheelset \[m\] (pitch equilibrium).
     pub spin_radius: f64,
 }
 
@@ -418,24 +418,24 @@ impl<'a> Vehicle<'a> {
         self.mass
     }
 
-    /// Longitudinal offsets of wheelsets (0..4), bogies (4..6) and car body (6) [m].
+    /// Longitudinal offsets of wheelsets (0..4), bogies (4..6) and car body (6) \[m\].
     pub fn offsets(&self) -> [f64; 7] {
         self.x
     }
 
-    /// Lateral range `(from, to)` of the contact table [m].
+    /// Lateral range `(from, to)` of the contact table \[m\].
     pub fn contact_grid(&self) -> (f64, f64) {
         let g = self.tables.contact.params().grid;
         let n = self.tables.contact.len();
         (g.from, g.at(n - 1))
     }
 
-    /// Static wheel load `m_tot g / 8` [N].
+    /// Static wheel load `m_tot g / 8` \[N\].
     pub fn static_wheel_load(&self) -> f64 {
         self.wheel_load
     }
 
-    /// Lateral alignment at `s` [m] (0 without irregularity).
+    /// Lateral alignment at `s` \[m\] (0 without irregularity).
     fn alignment(&self, s: f64) -> f64 {
         self.irregularity.map_or(0.0, |r| r.at(s).0)
     }
@@ -752,17 +752,17 @@ pub fn creepages(
 /// One output record: one sample, one wheel, one loaded contact.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampleRecord {
-    /// Running distance of the car-body centre since the start [m].
+    /// Running distance of the car-body centre since the start \[m\].
     pub distance: f64,
-    /// Track coordinate of the wheelset [m].
+    /// Track coordinate of the wheelset \[m\].
     pub s: f64,
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// Wheel name (`1L`, `1R`, …; leading wheelset first).
     pub wheel: &'static str,
-    /// Wheelset lateral displacement `y` ("eta") [m].
+    /// Wheelset lateral displacement `y` ("eta") \[m\].
     pub eta: f64,
-    /// Wheelset yaw relative to the track [rad].
+    /// Wheelset yaw relative to the track \[rad\].
     pub yaw: f64,
     /// Index of the contact on this wheel (0-based, ordered by `y_wheel`).
     pub contact: usize,
