@@ -389,6 +389,10 @@ fn same_input_gives_bit_identical_output() {
     let (_, b) = csv();
     assert_eq!(a, b);
     assert!(a.starts_with(CSV_HEADER));
+    let fields = CSV_HEADER.split(',').count();
+    assert_eq!(fields, 19);
+    assert!(a.lines().all(|l| l.split(',').count() == fields));
+    assert_eq!(a.lines().count(), r1.len() + 1);
     // The irregularity excites the wheelsets.
     let ymax = r1.iter().map(|r| r.eta.abs()).fold(0.0, f64::max);
     eprintln!("irregular straight: max |y| {:.3} mm", ymax * 1e3);
