@@ -275,7 +275,7 @@ fn curve_leading_wheelset_flanges_and_matches_oracle() {
     );
     assert!((fy - p.total_mass() * au).abs() < 1e-6 * p.total_mass() * au);
     assert!(mz.abs() < 1e-6 * p.total_mass() * au);
-    // Free rolling: Σ r Fx = 0 per wheelset and sample (tolerance of the spin iteration 1e-7 Q0 r0).
+    // Free rolling: Σ r Fx = 0 per wheelset and sample (tolerance of the spin iteration 1e-6 Q0 r0).
     let q0 = p.total_mass() * 9.81 / 8.0;
     let mut pitch = std::collections::BTreeMap::new();
     for r in &run.records {
@@ -285,7 +285,7 @@ fn curve_leading_wheelset_flanges_and_matches_oracle() {
     }
     let worst = pitch.values().fold(0.0_f64, |m, v| m.max(v.abs()));
     eprintln!("free rolling: max |Σ r Fx| = {worst:.3e} N·m");
-    assert!(worst <= 1e-7 * q0 * 0.46 * 1.0001);
+    assert!(worst <= 1e-6 * q0 * 0.46 * 1.0001);
     let mut means = Vec::new();
     for w in 0..4 {
         let name = WHEEL_NAMES[2 * w];

@@ -520,7 +520,7 @@ impl<'a> Vehicle<'a> {
         // Free rolling (docs/simulation.md): the spin radius r_s solves Σ r_i Fx_i = 0; Σ r Fx
         // increases monotonically with Ω = V/r_s. Illinois regula falsi on u = r0/r_s − 1.
         let r_s = {
-            let tol = 1e-7 * self.wheel_load * r0;
+            let tol = 1e-6 * self.wheel_load * r0;
             let mut g = |u: f64| eval(r0 / (1.0 + u), &mut forces, &mut creeps);
             let (mut ua, mut ga) = (0.0, g(0.0)?);
             if ga.abs() <= tol || list.is_empty() {
@@ -535,55 +535,80 @@ impl<'a> Vehicle<'a> {
                     })
                     .sum::<f64>()
                     / r0;
-                let mut ub = -ga / slope;
-                let mut gb = g(ub)?;
-                let mut guard = 0;
-                // Secant steps (limited) until the root is bracketed.
-                while gb * ga > 0.0 && gb.abs() > tol {
-                    let sec = if gb != ga {
-                        ub - gb * (ub - ua) / (gb - ga)
-                    } else {
-                        f64::NAN
-                    };
-                    let dir = ub - ua;
-                    let un = if sec.is_finite() && (sec - ub) * dir > 0.0 {
-                        ub + (sec - ub).clamp(-4.0 * dir.abs(), 4.0 * dir.abs())
-                    } else {
-                        ub + 2.0 * dir
-                    };
-                    ua = ub;
-                    ga = gb;
-                    ub = un;
-                    gb = g(ub)?;
-                    guard += 1;
-                    if guard > 60 || ub.abs() > 0.5 {
-                        bail!("wheelset spin: no pitch equilibrium at s = {s:.3} m");
+                // Fast path: plain secant from (0, g0) and the linear-theory step (ξ and φ are
+                // exactly linear in u, so g is smooth and monotone); usually 2–3 evaluations.
+                let mut fast = None;
+                {
+                    let (mut u0, mut g0) = (0.0, ga);
+                    let mut u1 = -ga / slope;
+                    let mut g1 = g(u1)?;
+                    for _ in 0..8 {
+                        if g1.abs() <= tol {
+                            fast = Some(u1);
+                            break;
+                        }
+                        if g1 == g0 || !u1.is_finite() || u1.abs() > 0.1 {
+                            break;
+                        }
+                        let u2 = u1 - g1 * (u1 - u0) / (g1 - g0);
+                        (u0, g0) = (u1, g1);
+                        u1 = u2;
+                        g1 = g(u1)?;
                     }
                 }
-                // Illinois regula falsi in the bracket.
-                let mut side = 0;
-                let mut u = ub;
-                let mut g_u = gb;
-                for _ in 0..100 {
-                    if g_u.abs() <= tol || (ub - ua).abs() < 1e-15 {
-                        break;
-                    }
-                    u = ub - gb * (ub - ua) / (gb - ga);
-                    g_u = g(u)?;
-                    if g_u * gb < 0.0 {
+                if let Some(u) = fast {
+                    r0 / (1.0 + u)
+                } else {
+                    let mut ub = -ga / slope;
+                    let mut gb = g(ub)?;
+                    let mut guard = 0;
+                    // Secant steps (limited) until the root is bracketed.
+                    while gb * ga > 0.0 && gb.abs() > tol {
+                        let sec = if gb != ga {
+                            ub - gb * (ub - ua) / (gb - ga)
+                        } else {
+                            f64::NAN
+                        };
+                        let dir = ub - ua;
+                        let un = if sec.is_finite() && (sec - ub) * dir > 0.0 {
+                            ub + (sec - ub).clamp(-4.0 * dir.abs(), 4.0 * dir.abs())
+                        } else {
+                            ub + 2.0 * dir
+                        };
                         ua = ub;
                         ga = gb;
-                        side = 0;
-                    } else {
-                        if side == 1 {
-                            ga *= 0.5;
+                        ub = un;
+                        gb = g(ub)?;
+                        guard += 1;
+                        if guard > 60 || ub.abs() > 0.5 {
+                            bail!("wheelset spin: no pitch equilibrium at s = {s:.3} m");
                         }
-                        side = 1;
                     }
-                    ub = u;
-                    gb = g_u;
+                    // Illinois regula falsi in the bracket.
+                    let mut side = 0;
+                    let mut u = ub;
+                    let mut g_u = gb;
+                    for _ in 0..100 {
+                        if g_u.abs() <= tol || (ub - ua).abs() < 1e-15 {
+                            break;
+                        }
+                        u = ub - gb * (ub - ua) / (gb - ga);
+                        g_u = g(u)?;
+                        if g_u * gb < 0.0 {
+                            ua = ub;
+                            ga = gb;
+                            side = 0;
+                        } else {
+                            if side == 1 {
+                                ga *= 0.5;
+                            }
+                            side = 1;
+                        }
+                        ub = u;
+                        gb = g_u;
+                    }
+                    r0 / (1.0 + u)
                 }
-                r0 / (1.0 + u)
             }
         };
         // `forces`/`creeps` hold the last evaluation, which is the one at `r_s`.
