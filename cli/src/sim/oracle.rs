@@ -186,35 +186,27 @@ pub fn curving_equilibrium(
         CurveDirection::Right
     };
     let (radius, cant) = (1.0 / kappa.abs(), layout.cant(s_c).abs());
-    let mut q = [0.0; NDOF];
     let steps = steps.max(1);
-    for k in 1..=steps {
+    let mut q = [0.0; NDOF];
+    for k in 1..steps {
         let lambda = k as f64 / steps as f64;
-        let sol = if k == steps {
-            let veh = Vehicle::new(params, layout, None, tables)?;
-            check_on_curve(&veh, s_c)?;
-            newton(&veh, s_c, q, opts)?
-        } else {
-            let tc = TypeCurve {
-                radius: Some(radius / lambda),
-                speed: layout.speed(),
-                cant: cant * lambda,
-                curve_length: b[2] - b[1],
-                transition_length: b[1] - b[0],
-                entry_length: b[0],
-                exit_length: layout.total_length() - b[3],
-            };
-            let scaled = TrackLayout::with_direction(&tc, dir)?;
-            let veh = Vehicle::new(params, &scaled, None, tables)?;
-            check_on_curve(&veh, s_c)?;
-            newton(&veh, s_c, q, opts)?
+        let tc = TypeCurve {
+            radius: Some(radius / lambda),
+            speed: layout.speed(),
+            cant: cant * lambda,
+            curve_length: b[2] - b[1],
+            transition_length: b[1] - b[0],
+            entry_length: b[0],
+            exit_length: layout.total_length() - b[3],
         };
-        if k == steps {
-            return Ok(sol);
-        }
-        q = sol.q;
+        let scaled = TrackLayout::with_direction(&tc, dir)?;
+        let veh = Vehicle::new(params, &scaled, None, tables)?;
+        check_on_curve(&veh, s_c)?;
+        q = newton(&veh, s_c, q, opts)?.q;
     }
-    unreachable!("the loop returns at its last step")
+    let veh = Vehicle::new(params, layout, None, tables)?;
+    check_on_curve(&veh, s_c)?;
+    newton(&veh, s_c, q, opts)
 }
 
 fn check_on_curve(veh: &Vehicle<'_>, s_c: f64) -> Result<()> {
