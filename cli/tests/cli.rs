@@ -372,3 +372,67 @@ fn standard_fixtures_are_reproducible() {
     ]);
     assert!((f(&v, "sd_mm") - 32.5).abs() < 0.01 && (f(&v, "sh_mm") - 28.0).abs() < 0.01);
 }
+
+#[test]
+fn simulate_writes_the_mbs_output_schema() {
+    // A short run (straight, 10 m): the CSV has the documented columns, one row per contact.
+    let out = std::env::temp_dir().join(format!("wearcore-sim-{}.csv", std::process::id()));
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_wearcore-cli"))
+        .current_dir(root)
+        .args([
+            "simulate",
+            "--vehicle",
+            "fixtures/vehicles/coach.toml",
+            "--wheel",
+            "fixtures/profiles/s1002.prw",
+            "--rail",
+            "fixtures/profiles/uic60.prr",
+            "--curve",
+            "radius=straight,speed=40,entry=5,exit=5",
+            "--length",
+            "10",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().next().unwrap();
+    for col in [
+        "wheel",
+        "eta_mm",
+        "normal_force_n",
+        "angle_rad",
+        "xi",
+        "eta_creep",
+        "phi_per_m",
+        "y_wheel_mm",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "{col} missing in {header}"
+        );
+    }
+    assert!(text.lines().count() > 8);
+    let _ = std::fs::remove_file(&out);
+    // Bad curve spec: exit code 1 naming the key.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_wearcore-cli"))
+        .current_dir(root)
+        .args([
+            "simulate",
+            "--vehicle",
+            "fixtures/vehicles/coach.toml",
+            "--wheel",
+            "fixtures/profiles/s1002.prw",
+            "--rail",
+            "fixtures/profiles/uic60.prr",
+            "--curve",
+            "radius=300,speeed=60",
+        ])
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("speeed"));
+}

@@ -6,6 +6,7 @@ pub mod conicity;
 pub mod contact;
 pub mod geometry;
 pub mod profile;
+pub mod simulate;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -37,6 +38,8 @@ pub enum Command {
     Conicity(conicity::ConicityArgs),
     /// One contact patch: Hertz, FASTSIM forces and wear, from explicit inputs or profiles.
     Contact(Box<contact::ContactArgs>),
+    /// Built-in vehicle–track simulation of the coach over one type curve (MBS output CSV).
+    Simulate(Box<simulate::SimulateArgs>),
 }
 
 /// `--kind` values.
@@ -64,6 +67,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Geometry(a) => geometry::run(&a),
         Command::Conicity(a) => conicity::run(&a),
         Command::Contact(a) => contact::run(&a),
+        Command::Simulate(a) => simulate::run(&a),
     }
 }
 

@@ -798,7 +798,7 @@ pub struct SampleRecord {
 /// CSV header of [`write_csv`] (units in the names; patch frame: x rolling, y toward the wheel's
 /// field side).
 pub const CSV_HEADER: &str = "distance_m,s_m,time_s,wheel,eta_mm,yaw_mrad,contact,normal_force_n,\
-creep_xi,creep_eta,creep_phi_per_m,y_wheel_mm,angle_rad,rolling_radius_mm,a_mm,b_mm,fx_n,fy_n,mz_nm";
+xi,eta_creep,phi_per_m,y_wheel_mm,angle_rad,rolling_radius_mm,a_mm,b_mm,fx_n,fy_n,mz_nm";
 
 /// Writes the records as CSV with [`CSV_HEADER`] (shortest round-trip formatting of f64).
 pub fn write_csv<W: Write>(out: &mut W, records: &[SampleRecord]) -> Result<()> {
