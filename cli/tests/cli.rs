@@ -376,27 +376,27 @@ fn standard_fixtures_are_reproducible() {
 #[test]
 fn simulate_writes_the_mbs_output_schema() {
     // A short run (straight, 10 m): the CSV has the documented columns, one row per contact.
-    let out = std::env::temp_dir().join(format!("wearcore-sim-{}.csv", std::process::id()));
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_wearcore-cli"))
-        .current_dir(root)
-        .args([
-            "simulate",
-            "--vehicle",
-            "fixtures/vehicles/coach.toml",
-            "--wheel",
-            "fixtures/profiles/s1002.prw",
-            "--rail",
-            "fixtures/profiles/uic60.prr",
-            "--curve",
-            "radius=straight,speed=40,entry=5,exit=5",
-            "--length",
-            "10",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .expect("run");
+    let simulate = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_wearcore-cli"))
+            .current_dir(root)
+            .args(["simulate", "--vehicle", "fixtures/vehicles/coach.toml"])
+            .args(["--wheel", "fixtures/profiles/s1002.prw"])
+            .args(["--rail", "fixtures/profiles/uic60.prr"])
+            .args(extra)
+            .output()
+            .expect("run")
+    };
+    let out = std::env::temp_dir().join(format!("wearcore-sim-{}.csv", std::process::id()));
+    let out_s = out.to_string_lossy().into_owned();
+    let o = simulate(&[
+        "--curve",
+        "radius=straight,speed=40,entry=5,exit=5",
+        "--length",
+        "10",
+        "--out",
+        &out_s,
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&out).unwrap();
     let header = text.lines().next().unwrap();
@@ -418,21 +418,7 @@ fn simulate_writes_the_mbs_output_schema() {
     assert!(text.lines().count() > 8);
     let _ = std::fs::remove_file(&out);
     // Bad curve spec: exit code 1 naming the key.
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_wearcore-cli"))
-        .current_dir(root)
-        .args([
-            "simulate",
-            "--vehicle",
-            "fixtures/vehicles/coach.toml",
-            "--wheel",
-            "fixtures/profiles/s1002.prw",
-            "--rail",
-            "fixtures/profiles/uic60.prr",
-            "--curve",
-            "radius=300,speeed=60",
-        ])
-        .output()
-        .expect("run");
+    let o = simulate(&["--curve", "radius=300,speeed=60"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("speeed"));
 }
