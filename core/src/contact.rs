@@ -212,28 +212,10 @@ fn refine_extremum<const N: usize>(p: &Profile<N>, i: usize, max: bool) -> (f64,
     let lo = y.get(i.saturating_sub(1)).copied().unwrap_or(p.y_min());
     let hi = y.get(i + 1).copied().unwrap_or(p.y_max());
     let sgn = if max { -1.0 } else { 1.0 };
-    let f = |t: f64| p.height(t).map(|v| sgn * v).unwrap_or(f64::INFINITY);
-    let gr = 0.5 * (math::sqrt(5.0) - 1.0);
-    let (mut a, mut b) = (lo, hi);
-    let mut c = b - gr * (b - a);
-    let mut d = a + gr * (b - a);
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..60 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - gr * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + gr * (b - a);
-            fd = f(d);
-        }
-    }
-    let t = 0.5 * (a + b);
+    let f = |t: f64| {
+        Ok::<f64, core::convert::Infallible>(p.height(t).map_or(f64::INFINITY, |v| sgn * v))
+    };
+    let Ok((t, _)) = math::golden_min(f, lo, hi, 0.0, 60);
     let knot = (
         y.get(i).copied().unwrap_or(t),
         p.z().get(i).copied().unwrap_or(0.0),
@@ -888,32 +870,13 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
             // Newton failed (non-convex spot of a rough profile, or it left the bracket): the
             // bracket [s0, s2] holds a minimum not above g(s1); golden-section search finds it
             // to well below a nanometre.
-            let f = |x: f64, wc: &mut Cursor<'_, N>, rc: &mut Cursor<'_, N>| {
-                self.gap_with(pose, rail, wc, rc, x)
-                    .map_or(f64::INFINITY, |e| e.gap)
+            let f = |x: f64| {
+                Ok::<f64, core::convert::Infallible>(
+                    self.gap_with(pose, rail, &mut wc, &mut rc, x)
+                        .map_or(f64::INFINITY, |e| e.gap),
+                )
             };
-            let gr = 0.5 * (math::sqrt(5.0) - 1.0);
-            let (mut a, mut b) = (s[0], s[2]);
-            let mut c = b - gr * (b - a);
-            let mut d = a + gr * (b - a);
-            let (mut fc, mut fd) = (f(c, &mut wc, &mut rc), f(d, &mut wc, &mut rc));
-            for _ in 0..40 {
-                if fc < fd {
-                    b = d;
-                    d = c;
-                    fd = fc;
-                    c = b - gr * (b - a);
-                    fc = f(c, &mut wc, &mut rc);
-                } else {
-                    a = c;
-                    c = d;
-                    fc = fd;
-                    d = a + gr * (b - a);
-                    fd = f(d, &mut wc, &mut rc);
-                }
-            }
-            let x = 0.5 * (a + b);
-            let fx = f(x, &mut wc, &mut rc);
+            let Ok((x, fx)) = math::golden_min(f, s[0], s[2], 0.0, 40);
             if fx < best.gap {
                 best = Candidate { s: x, gap: fx };
             }

@@ -112,6 +112,42 @@ pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
     }
 }
 
+/// Golden-section search for a minimum of `f` on `[a, b]` (unimodal there): shrinks the bracket
+/// until it is narrower than `tol` or `max_iter` steps were taken, and returns the better of the
+/// two final interior points as `(x, f(x))`. An error of `f` stops the search and is returned.
+pub fn golden_min<E>(
+    mut f: impl FnMut(f64) -> Result<f64, E>,
+    a: f64,
+    b: f64,
+    tol: f64,
+    max_iter: u32,
+) -> Result<(f64, f64), E> {
+    let inv_phi = 0.5 * (sqrt(5.0) - 1.0);
+    let (mut a, mut b) = (a, b);
+    let mut c = b - inv_phi * (b - a);
+    let mut d = a + inv_phi * (b - a);
+    let (mut fc, mut fd) = (f(c)?, f(d)?);
+    for _ in 0..max_iter {
+        if abs(b - a) <= tol {
+            break;
+        }
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - inv_phi * (b - a);
+            fc = f(c)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + inv_phi * (b - a);
+            fd = f(d)?;
+        }
+    }
+    Ok(if fc < fd { (c, fc) } else { (d, fd) })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +160,15 @@ mod tests {
         assert_eq!(clamp(-5.0, 0.0, 1.0), 0.0);
         assert!(clamp(f64::NAN, 0.0, 1.0).is_nan());
         assert_eq!(cbrt(27.0), 3.0);
+    }
+
+    #[test]
+    fn golden_min_finds_a_parabola_minimum() {
+        let r: Result<(f64, f64), ()> =
+            golden_min(|x| Ok((x - 0.3) * (x - 0.3)), -1.0, 1.0, 1e-12, 200);
+        let (x, fx) = r.unwrap();
+        assert!((x - 0.3).abs() < 1e-11 && fx < 1e-22, "{x} {fx}");
+        let e: Result<(f64, f64), u8> = golden_min(|_| Err(7), 0.0, 1.0, 1e-9, 10);
+        assert_eq!(e, Err(7));
     }
 }

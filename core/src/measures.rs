@@ -147,38 +147,19 @@ fn find_tip<F: Fn(f64) -> f64>(
         return Err(MeasureError::NoFlange);
     }
     // Golden-section search on [y_{k-1}, y_{k+1}].
-    let inv_phi = 0.5 * (math::sqrt(5.0) - 1.0);
-    let mut a = lo + h * (kmin - 1) as f64;
-    let mut b = lo + h * (kmin + 1) as f64;
-    let mut c = b - inv_phi * (b - a);
-    let mut d = a + inv_phi * (b - a);
-    let (mut fc, mut fd) = (eval(height, c)?, eval(height, d)?);
-    for _ in 0..200 {
-        if b - a <= REFINE_TOL {
-            break;
-        }
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - inv_phi * (b - a);
-            fc = eval(height, c)?;
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + inv_phi * (b - a);
-            fd = eval(height, d)?;
-        }
-    }
-    // Best of the evaluated candidates (the sample itself included).
-    let (mut ty, mut tz) = (lo + h * kmin as f64, zmin);
-    for (y, z) in [(c, fc), (d, fd)] {
-        if z < tz {
-            ty = y;
-            tz = z;
-        }
-    }
+    let (c, fc) = math::golden_min(
+        |y| eval(height, y),
+        lo + h * (kmin - 1) as f64,
+        lo + h * (kmin + 1) as f64,
+        REFINE_TOL,
+        200,
+    )?;
+    // Best of the refined and the sampled point.
+    let (ty, tz) = if fc < zmin {
+        (c, fc)
+    } else {
+        (lo + h * kmin as f64, zmin)
+    };
     Ok((ty, tz))
 }
 
