@@ -81,13 +81,11 @@ pub fn sweep<const N: usize, const C: usize, const F: usize>(
             [Some(a), None, _] => a,
             _ => 0.0,
         };
-        let c = match geometry.solve(y, loads, guess, work) {
-            Ok(c) => c,
+        let c = match (geometry.solve(y, loads, guess, work), hist[0]) {
+            (Ok(c), _) => c,
             // A contact jump can make the extrapolation a poor guess: retry from the last roll.
-            Err(_) if hist[0].is_some() => geometry
-                .solve(y, loads, hist[0].unwrap_or(0.0), work)
-                .map_err(|e| (i, e))?,
-            Err(e) => return Err((i, e)),
+            (Err(_), Some(last)) => geometry.solve(y, loads, last, work).map_err(|e| (i, e))?,
+            (Err(e), None) => return Err((i, e)),
         };
         hist = [Some(c.roll), hist[0], hist[1]];
         row(i, &c);
