@@ -54,7 +54,7 @@ use crate::math;
 pub const DEFAULT_HARDNESS: f64 = 2.5e9;
 
 /// Lubrication condition selecting a Jendel `k` set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Lubrication {
     /// Dry contact.
     Dry,
