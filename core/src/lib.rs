@@ -24,6 +24,7 @@ pub mod halfspace;
 pub mod hertz;
 pub mod kalker;
 pub mod math;
+pub mod mbs;
 pub mod measures;
 pub mod profile;
 pub mod spline;
