@@ -51,7 +51,7 @@ impl WheelRecord {
 
 /// Side of wheel `w` in the `1L, 1R, 2L, …` numbering.
 pub fn wheel_side(w: usize) -> Side {
-    if w % 2 == 0 {
+    if w.is_multiple_of(2) {
         Side::Left
     } else {
         Side::Right
