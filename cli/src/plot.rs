@@ -418,3 +418,106 @@ mod tests {
         assert!(s.contains("a &lt;b&gt;"));
     }
 }
+
+/// One polyline of a [`charts_svg`] panel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Legend text.
+    pub label: String,
+    /// Points `(x, y)` in plot units; non-finite values break the line.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One panel of [`charts_svg`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chart {
+    /// x-axis label.
+    pub xlabel: String,
+    /// y-axis label.
+    pub ylabel: String,
+    /// The lines.
+    pub series: Vec<Series>,
+    /// Draw markers at the points as well as lines.
+    pub markers: bool,
+}
+
+/// Colour of series `i` (ten distinguishable colours, then repeating).
+fn palette(i: usize) -> &'static str {
+    const P: [&str; 10] = [
+        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+        "#bcbd22", "#17becf",
+    ];
+    P[i % P.len()]
+}
+
+/// SVG document of panels stacked vertically, each with its own axes and legend (used by
+/// `run`: profile evolution, wear depth, Sd/qR/conicity against distance).
+pub fn charts_svg(title: &str, charts: &[Chart]) -> String {
+    let h = TOP + charts.len() as f64 * (PANEL_H + GAP) + 10.0;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{h}" viewBox="0 0 {W} {h}" font-family="sans-serif" font-size="12">"##
+    );
+    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#fff"/>"##);
+    let _ = writeln!(
+        s,
+        r##"<text x="{:.1}" y="22" text-anchor="middle" font-size="14">{}</text>"##,
+        W / 2.0,
+        esc(title)
+    );
+    for (k, c) in charts.iter().enumerate() {
+        let pts = || c.series.iter().flat_map(|s| s.points.iter());
+        let panel = Panel {
+            y0: TOP + k as f64 * (PANEL_H + GAP),
+            x: range(pts().map(|p| p.0)),
+            v: range(pts().map(|p| p.1)),
+        };
+        panel.frame(&mut s, &c.xlabel, &c.ylabel);
+        for (i, ser) in c.series.iter().enumerate() {
+            let color = palette(i);
+            let mut seg: Vec<String> = Vec::new();
+            let flush = |seg: &mut Vec<String>, s: &mut String| {
+                if seg.len() > 1 {
+                    let _ = writeln!(
+                        s,
+                        r##"<polyline fill="none" stroke="{color}" stroke-width="1.3" points="{}"/>"##,
+                        seg.join(" ")
+                    );
+                }
+                seg.clear();
+            };
+            for &(x, y) in &ser.points {
+                if x.is_finite() && y.is_finite() {
+                    let (px, py) = (panel.px(x), panel.py(y));
+                    seg.push(format!("{px:.2},{py:.2}"));
+                    if c.markers {
+                        let _ = writeln!(
+                            s,
+                            r##"<circle cx="{px:.2}" cy="{py:.2}" r="2.2" fill="{color}"/>"##
+                        );
+                    }
+                } else {
+                    flush(&mut seg, &mut s);
+                }
+            }
+            flush(&mut seg, &mut s);
+            // legend: up to 12 entries in two columns at the panel's top left
+            if i < 12 {
+                let lx = LEFT + 10.0 + 180.0 * (i / 6) as f64;
+                let ly = panel.y0 + 16.0 + 14.0 * (i % 6) as f64;
+                let _ = writeln!(
+                    s,
+                    r##"<line x1="{lx}" y1="{:.1}" x2="{}" y2="{:.1}" stroke="{color}" stroke-width="2"/><text x="{}" y="{ly:.1}">{}</text>"##,
+                    ly - 4.0,
+                    lx + 16.0,
+                    ly - 4.0,
+                    lx + 20.0,
+                    esc(&ser.label)
+                );
+            }
+        }
+    }
+    s.push_str("</svg>\n");
+    s
+}

@@ -1,0 +1,239 @@
+//! `wearcore-cli compare DIR_A DIR_B`: how far run B is from run A (usually A = classic).
+//!
+//! Steps of two runs end at different distances, so run A is interpolated to B's step
+//! distances: its profiles linearly in distance between the two bracketing steps (pointwise in
+//! z at B's lateral knots), its Sd/qR/conicity likewise. Profile differences are vertical
+//! (`z_B − z_A`, mm) over the flange (`y < −25 mm`) and the tread (`y ≥ −25 mm`) of the common
+//! lateral range; distances beyond A's last step are not compared.
+
+use std::path::Path;
+
+use anyhow::{bail, Result};
+use serde::Serialize;
+
+use super::output::{interp, read_profile_points, read_run_info, read_summary, StepSummary};
+
+/// Border between flange and tread for the comparison \[mm\] (wheel profile frame).
+pub const FLANGE_TREAD_BORDER_MM: f64 = -25.0;
+
+/// Max and RMS of a difference over a region \[mm\].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Diff {
+    /// Largest |z_B − z_A|.
+    pub max_mm: f64,
+    /// Root mean square of z_B − z_A.
+    pub rms_mm: f64,
+}
+
+/// One compared distance.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Match {
+    /// Step of run B.
+    pub step_b: u32,
+    /// Distance \[km\].
+    pub distance_km: f64,
+    /// Whole common range.
+    pub profile: Diff,
+    /// Tread (y ≥ −25 mm).
+    pub tread: Diff,
+    /// Flange (y < −25 mm).
+    pub flange: Diff,
+    /// Sd_B − Sd_A \[mm\].
+    pub sd_diff_mm: f64,
+    /// qR_B − qR_A \[mm\].
+    pub qr_diff_mm: f64,
+    /// tan γe_B − tan γe_A (null if either is undefined).
+    pub conicity_diff: Option<f64>,
+}
+
+/// The comparison.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// Run A (reference).
+    pub a: String,
+    /// Run B.
+    pub b: String,
+    /// Strategies of A and B.
+    pub strategies: [String; 2],
+    /// MBS runs of A and B.
+    pub mbs_runs: [u32; 2],
+    /// Wall-clock seconds of A and B.
+    pub seconds: [f64; 2],
+    /// seconds_A / seconds_B.
+    pub runtime_ratio: f64,
+    /// Compared distances (B's steps within A's range).
+    pub matches: Vec<Match>,
+}
+
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    a + t * (b - a)
+}
+
+/// Run A's row and profile interpolated at distance `d` \[km\].
+struct AtDistance {
+    sd: f64,
+    qr: f64,
+    conicity: Option<f64>,
+    profile: Vec<[f64; 2]>,
+}
+
+fn a_at(dir: &Path, rows: &[StepSummary], d: f64) -> Result<Option<AtDistance>> {
+    let Some(last) = rows.last() else {
+        return Ok(None);
+    };
+    if d > last.distance_km * (1.0 + 1e-12) {
+        return Ok(None);
+    }
+    let j = rows
+        .partition_point(|r| r.distance_km < d)
+        .min(rows.len() - 1);
+    let (lo, hi) = if j == 0 { (0, 0) } else { (j - 1, j) };
+    let (ra, rb) = (&rows[lo], &rows[hi]);
+    let span = rb.distance_km - ra.distance_km;
+    let t = if span > 0.0 {
+        ((d - ra.distance_km) / span).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let pa = read_profile_points(dir, ra.step)?;
+    let pb = if hi == lo {
+        pa.clone()
+    } else {
+        read_profile_points(dir, rb.step)?
+    };
+    // pointwise on A's lower knots
+    let profile = pa
+        .iter()
+        .filter_map(|p| Some([p[0], lerp(p[1], interp(&pb, p[0])?, t)]))
+        .collect();
+    Ok(Some(AtDistance {
+        sd: lerp(ra.sd_mm, rb.sd_mm, t),
+        qr: lerp(ra.qr_mm, rb.qr_mm, t),
+        conicity: match (ra.conicity, rb.conicity) {
+            (Some(x), Some(y)) => Some(lerp(x, y, t)),
+            _ => None,
+        },
+        profile,
+    }))
+}
+
+#[derive(Default)]
+struct Acc {
+    max: f64,
+    sum2: f64,
+    n: usize,
+}
+
+impl Acc {
+    fn add(&mut self, d: f64) {
+        self.max = self.max.max(d.abs());
+        self.sum2 += d * d;
+        self.n += 1;
+    }
+    fn diff(&self) -> Diff {
+        Diff {
+            max_mm: self.max,
+            rms_mm: if self.n > 0 {
+                (self.sum2 / self.n as f64).sqrt()
+            } else {
+                0.0
+            },
+        }
+    }
+}
+
+/// Compares the runs in `a` and `b`.
+pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
+    let (ia, ib) = (read_run_info(a)?, read_run_info(b)?);
+    let (sa, sb) = (read_summary(a)?, read_summary(b)?);
+    let mut matches = Vec::new();
+    for rb in &sb {
+        let Some(at) = a_at(a, &sa, rb.distance_km)? else {
+            continue;
+        };
+        let pb = read_profile_points(b, rb.step)?;
+        let (mut all, mut tread, mut flange) = (Acc::default(), Acc::default(), Acc::default());
+        for p in &pb {
+            let Some(za) = interp(&at.profile, p[0]) else {
+                continue;
+            };
+            let d = p[1] - za;
+            all.add(d);
+            if p[0] < FLANGE_TREAD_BORDER_MM {
+                flange.add(d);
+            } else {
+                tread.add(d);
+            }
+        }
+        if all.n == 0 {
+            bail!(
+                "{} step {} and {}: the profiles have no common lateral range",
+                b.display(),
+                rb.step,
+                a.display()
+            );
+        }
+        matches.push(Match {
+            step_b: rb.step,
+            distance_km: rb.distance_km,
+            profile: all.diff(),
+            tread: tread.diff(),
+            flange: flange.diff(),
+            sd_diff_mm: rb.sd_mm - at.sd,
+            qr_diff_mm: rb.qr_mm - at.qr,
+            conicity_diff: match (rb.conicity, at.conicity) {
+                (Some(x), Some(y)) => Some(x - y),
+                _ => None,
+            },
+        });
+    }
+    Ok(Comparison {
+        a: a.display().to_string(),
+        b: b.display().to_string(),
+        strategies: [ia.strategy, ib.strategy],
+        mbs_runs: [ia.mbs_runs, ib.mbs_runs],
+        seconds: [ia.seconds, ib.seconds],
+        runtime_ratio: if ib.seconds > 0.0 {
+            ia.seconds / ib.seconds
+        } else {
+            f64::INFINITY
+        },
+        matches,
+    })
+}
+
+/// Human-readable table of a comparison.
+pub fn text(c: &Comparison) -> String {
+    let mut t = format!(
+        "A: {} ({}, {} MBS runs, {:.1} s)\nB: {} ({}, {} MBS runs, {:.1} s)\nruntime A/B: {:.2}\n",
+        c.a,
+        c.strategies[0],
+        c.mbs_runs[0],
+        c.seconds[0],
+        c.b,
+        c.strategies[1],
+        c.mbs_runs[1],
+        c.seconds[1],
+        c.runtime_ratio
+    );
+    t.push_str(
+        "step_b,distance_km,max_mm,rms_mm,tread_max_mm,tread_rms_mm,flange_max_mm,flange_rms_mm,sd_diff_mm,qr_diff_mm,conicity_diff\n",
+    );
+    for m in &c.matches {
+        t.push_str(&format!(
+            "{},{:.1},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
+            m.step_b,
+            m.distance_km,
+            m.profile.max_mm,
+            m.profile.rms_mm,
+            m.tread.max_mm,
+            m.tread.rms_mm,
+            m.flange.max_mm,
+            m.flange.rms_mm,
+            m.sd_diff_mm,
+            m.qr_diff_mm,
+            m.conicity_diff.map_or("".into(), |v| format!("{v:.4}"))
+        ));
+    }
+    t
+}

@@ -1,0 +1,165 @@
+//! Measures of a (worn) wheel profile that the wear loop reports per step: Sd, Sh, qR (EN 15313,
+//! `wearcore::measures`), the EN 15302 equivalent conicity at 3 mm amplitude against the first
+//! rail of the simulation set, the Δr function the adaptive strategy compares, and the worn area
+//! between the initial and the current profile.
+
+use anyhow::{anyhow, Result};
+use wearcore::conicity::{self, DeltaR};
+use wearcore::contact::{ContactGeometry, ContactWork, DetectionParams};
+use wearcore::geometry::{self, LateralGrid};
+use wearcore::measures;
+use wearcore::wheelset::{TrackGeometry, WheelsetGeometry};
+
+use crate::setup::{CliProfile, CliRail};
+
+/// Amplitude of the reported equivalent conicity \[m\] (EN 15302's usual 3 mm).
+pub const CONICITY_AMPLITUDE: f64 = 3e-3;
+/// Lateral grid of the Δr function \[m\]: ±10 mm every 0.1 mm (EN 15302 needs |y| ≥ amplitude).
+pub const DR_GRID: LateralGrid = LateralGrid {
+    from: -10e-3,
+    to: 10e-3,
+    step: 0.1e-3,
+};
+/// Step of the worn-area integration \[m\].
+const AREA_STEP: f64 = 0.05e-3;
+
+/// Measures of one profile (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metrics {
+    /// Flange thickness Sd \[m\].
+    pub sd: f64,
+    /// Flange height Sh \[m\].
+    pub sh: f64,
+    /// Flange-flank measure qR \[m\].
+    pub qr: f64,
+    /// Equivalent conicity tan γe at [`CONICITY_AMPLITUDE`]; `None` if the Δr data do not
+    /// admit it (e.g. a wheel loses contact in the range).
+    pub conicity: Option<f64>,
+    /// Δr(y) on [`DR_GRID`] \[m\] (empty if a position had no contact).
+    pub delta_r: Vec<f64>,
+}
+
+/// The wheelset on its track: the rail both wheels run on and the dimensions.
+#[derive(Clone, Copy)]
+pub struct Track<'a> {
+    /// Mounted rail (both sides).
+    pub rail: &'a CliRail,
+    /// Wheelset dimensions.
+    pub wheelset: WheelsetGeometry,
+    /// Track dimensions.
+    pub track: TrackGeometry,
+}
+
+/// Δr(y) of `wheel` (both wheels) on `t` over [`DR_GRID`].
+pub fn delta_r(wheel: &CliProfile, t: &Track<'_>) -> Result<Vec<f64>> {
+    let geo = ContactGeometry::new(
+        [wheel, wheel],
+        [t.rail, t.rail],
+        t.wheelset,
+        &t.track,
+        DetectionParams::default(),
+    )
+    .map_err(|e| anyhow!("contact problem: {e}"))?;
+    let n = DR_GRID.len().map_err(|e| anyhow!("Δr grid: {e}"))?;
+    let mut out = vec![0.0; n];
+    let mut work = Box::new(ContactWork::<1024, 1024>::new());
+    geometry::delta_r_table(&geo, &DR_GRID, &mut work, &mut out)
+        .map_err(|(i, e)| anyhow!("Δr at y = {:.1} mm: {e}", DR_GRID.at(i) * 1e3))?;
+    Ok(out)
+}
+
+/// Equivalent conicity of the Δr samples on [`DR_GRID`] at [`CONICITY_AMPLITUDE`].
+pub fn conicity_of(dr: &[f64]) -> Option<f64> {
+    let d = DeltaR::new(dr, DR_GRID.from, DR_GRID.step).ok()?;
+    conicity::equivalent_conicity(&d, CONICITY_AMPLITUDE)
+        .ok()
+        .map(|c| c.tan_gamma_e)
+}
+
+/// All measures of `wheel`. Sd/Sh/qR failures (a profile whose flange lost its shape) are
+/// errors; a conicity that cannot be evaluated is `None`.
+pub fn metrics(wheel: &CliProfile, t: &Track<'_>) -> Result<Metrics> {
+    let m = measures::wheel_measures(
+        |y| wheel.height(y).unwrap_or(f64::NAN),
+        wheel.y_min(),
+        wheel.y_max(),
+    )
+    .map_err(|e| anyhow!("Sd/Sh/qR: {e}"))?;
+    let dr = delta_r(wheel, t).unwrap_or_default();
+    let conicity = if dr.is_empty() {
+        None
+    } else {
+        conicity_of(&dr)
+    };
+    Ok(Metrics {
+        sd: m.sd,
+        sh: m.sh,
+        qr: m.qr,
+        conicity,
+        delta_r: dr,
+    })
+}
+
+/// Largest |a − b| of two Δr functions on the same grid restricted to |y| ≤ `range` \[m\];
+/// `f64::INFINITY` if either is missing (forces a fresh MBS run in the adaptive strategy).
+pub fn dr_drift(a: &[f64], b: &[f64], range: f64) -> f64 {
+    if a.is_empty() || a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .filter(|(i, _)| DR_GRID.at(*i).abs() <= range + 1e-12)
+        .map(|(_, (x, y))| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Area between `initial` and `worn` (∫ (z_worn − z_initial) dy over their common lateral
+/// range, midpoint rule at 0.05 mm) \[m²\]; positive when material was removed (the wheel surface
+/// moves up toward the axle, docs/conventions.md).
+pub fn worn_area(initial: &CliProfile, worn: &CliProfile) -> f64 {
+    let lo = initial.y_min().max(worn.y_min());
+    let hi = initial.y_max().min(worn.y_max());
+    if hi <= lo {
+        return 0.0;
+    }
+    let n = ((hi - lo) / AREA_STEP).ceil() as usize;
+    let h = (hi - lo) / n as f64;
+    (0..n)
+        .filter_map(|i| {
+            let y = lo + (i as f64 + 0.5) * h;
+            Some(worn.height(y)? - initial.height(y)?)
+        })
+        .sum::<f64>()
+        * h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wearcore::profile::ProfileKind;
+
+    fn line(offset: f64) -> CliProfile {
+        let y: Vec<f64> = (0..=100).map(|i| -0.05 + i as f64 * 1e-3).collect();
+        let z: Vec<f64> = y.iter().map(|_| offset).collect();
+        CliProfile::from_slices(ProfileKind::Wheel, &y, &z).unwrap()
+    }
+
+    #[test]
+    fn worn_area_of_a_uniform_layer() {
+        // 0.1 mm removed over the common 100 mm: 10 mm² (exact for straight lines)
+        let a = worn_area(&line(0.0), &line(0.1e-3));
+        assert!((a - 1e-5).abs() < 1e-12, "{a}");
+    }
+
+    #[test]
+    fn drift_is_max_abs_difference_in_range() {
+        let n = DR_GRID.len().unwrap();
+        let a = vec![0.0; n];
+        let mut b = vec![0.0; n];
+        b[0] = 1.0; // y = −10 mm, outside ±8 mm
+        b[n / 2] = 2e-4;
+        assert_eq!(dr_drift(&a, &b, 8e-3), 2e-4);
+        assert_eq!(dr_drift(&a, &[], 8e-3), f64::INFINITY);
+    }
+}
