@@ -2,6 +2,7 @@
 //! arguments, calls [`run`] and prints errors (`error: …`, exit code 1). Every command and its
 //! output columns/keys are documented in `docs/cli.md`.
 
+pub mod compare;
 pub mod conicity;
 pub mod contact;
 pub mod geometry;
@@ -40,6 +41,8 @@ pub enum Command {
     Contact(Box<contact::ContactArgs>),
     /// Built-in vehicle–track simulation of the coach over one type curve (MBS output CSV).
     Simulate(Box<simulate::SimulateArgs>),
+    /// Compare two wear runs (profiles, Sd/qR/conicity at matching distances, MBS runs, runtime).
+    Compare(compare::CompareArgs),
 }
 
 /// `--kind` values.
@@ -68,6 +71,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Conicity(a) => conicity::run(&a),
         Command::Contact(a) => contact::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Compare(a) => compare::run(&a),
     }
 }
 
