@@ -23,6 +23,7 @@ pub mod geometry;
 pub mod halfspace;
 pub mod hertz;
 pub mod kalker;
+pub mod lut;
 pub mod math;
 pub mod mbs;
 pub mod measures;
