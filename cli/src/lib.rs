@@ -6,3 +6,4 @@ pub mod formats;
 pub mod plot;
 pub mod setup;
 pub mod sim;
+pub mod table;

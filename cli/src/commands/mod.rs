@@ -7,6 +7,7 @@ pub mod contact;
 pub mod geometry;
 pub mod profile;
 pub mod simulate;
+pub mod table;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -40,6 +41,9 @@ pub enum Command {
     Contact(Box<contact::ContactArgs>),
     /// Built-in vehicle–track simulation of the coach over one type curve (MBS output CSV).
     Simulate(Box<simulate::SimulateArgs>),
+    /// Look-up table of the fast wear method: info, verify, build from MBS output.
+    #[command(subcommand)]
+    Table(table::TableCommand),
 }
 
 /// `--kind` values.
@@ -68,6 +72,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Conicity(a) => conicity::run(&a),
         Command::Contact(a) => contact::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Table(c) => table::run(c),
     }
 }
 
