@@ -1813,4 +1813,92 @@ mod tests {
             + 12 * RAIL_POINT_LEN;
         assert_eq!(t.len(), fixed + samples * 4 * 84);
     }
+
+    /// The byte layout of docs/lut.md, checked at hand-computed offsets, and a golden CRC of a
+    /// minimal table: any change of the layout fails here and needs a version bump.
+    #[test]
+    fn layout_matches_the_documented_offsets() {
+        let y = [-0.03, -0.01, 0.01, 0.03];
+        let z = [-0.003, 0.0, 0.0, -0.003];
+        let rails = [RailPoints { y: &y, z: &z }];
+        let spec = TableSpec {
+            wheelset: WheelsetGeometry::default(),
+            track: TrackGeometry::default(),
+            rails: &rails,
+            wheels: 1,
+            quantisation: Quantisation::F32,
+        };
+        let mut rec = WheelRecord {
+            eta: 0.001,
+            yaw: -0.0005,
+            n: 1,
+            ..WheelRecord::default()
+        };
+        rec.contacts[0] = crate::mbs::ContactRecord {
+            normal_force: 50_000.0,
+            creepage: [1e-3, -2e-3, 0.5],
+            y_wheel: -0.004,
+            angle: 0.05,
+        };
+        let recs = [rec];
+        let info = CurveInfo {
+            key: key(1.0 / 500.0),
+            weight: 1.0,
+            sample_spacing: 2.89,
+        };
+        let v = SliceSamples {
+            info,
+            wheels: 1,
+            records: &recs,
+        };
+        let mut buf = [0u8; 512];
+        let n = write(&mut buf, &spec, &[&v]).unwrap();
+        let b = &buf[..n];
+        assert_eq!(&b[0..8], b"WCLUT\0\r\n");
+        assert_eq!(u16::from_le_bytes([b[8], b[9]]), 1);
+        let hl = u16::from_le_bytes([b[10], b[11]]) as usize;
+        // Header: units 0, F32 = 1, contacts 3, wheels 1, rails 1, curves 1, record 84 (varint
+        // 0x54), payload len 268 = 48 + 8 + 64 + 64 + 84 (varint 0x8C 0x02), CRC 4 raw bytes.
+        assert_eq!(&b[16..25], &[0, 1, 3, 1, 1, 1, 84, 0x8C, 0x02]);
+        assert_eq!(hl, 13);
+        let p0 = 16 + hl;
+        let f64_at = |o: usize| f64::from_le_bytes(b[p0 + o..p0 + o + 8].try_into().unwrap());
+        let u32_at = |o: usize| u32::from_le_bytes(b[p0 + o..p0 + o + 4].try_into().unwrap());
+        let f32_at = |o: usize| f32::from_le_bytes(b[p0 + o..p0 + o + 4].try_into().unwrap());
+        assert_eq!(f64_at(0), 1.360);
+        assert_eq!(f64_at(40), math_atan_1_40());
+        assert_eq!(u32_at(48), 4); // rail 0: points
+        assert_eq!(u32_at(52), 48 + 8 + 64); // rail 0: offset
+        let c = 56;
+        assert_eq!(f64_at(c), 1.0 / 500.0);
+        assert_eq!(f64_at(c + 8), 20.0);
+        assert_eq!(f64_at(c + 16), 0.1);
+        assert_eq!(f64_at(c + 24), 0.4);
+        assert_eq!(f64_at(c + 32), 1.0);
+        assert_eq!(f64_at(c + 40), 2.89);
+        assert_eq!(&b[p0 + c + 48..p0 + c + 52], &[0, 0, 0, 2]); // rail u16, lub dry/natural
+        assert_eq!(u32_at(c + 52), 1); // samples
+        let r0 = 48 + 8 + 64 + 4 * 16;
+        assert_eq!(u32_at(c + 56), r0 as u32); // records offset
+        assert_eq!(f64_at(120 + 16), -0.01); // second rail point y
+        assert_eq!(&b[p0 + r0..p0 + r0 + 4], &[1, 0, 0, 0]);
+        assert_eq!(f32_at(r0 + 4), 0.001f32);
+        assert_eq!(f32_at(r0 + 8), -0.0005f32);
+        assert_eq!(f32_at(r0 + 12), 50_000.0f32);
+        assert_eq!(f32_at(r0 + 24), 0.5f32);
+        assert_eq!(f32_at(r0 + 32), 0.05f32);
+        assert!(b[p0 + r0 + 36..].iter().all(|&x| x == 0));
+        assert_eq!(n, p0 + r0 + 84);
+        assert_eq!(
+            crc32(b),
+            GOLDEN_CRC,
+            "layout changed: bump VERSION and update docs/lut.md"
+        );
+    }
+
+    fn math_atan_1_40() -> f64 {
+        crate::math::atan(1.0 / 40.0)
+    }
+
+    const GOLDEN_CRC: u32 = 0xEC89_248B;
 }
