@@ -71,7 +71,7 @@ pub const CURVE_DIR_LEN: usize = 64;
 pub const RAIL_POINT_LEN: usize = 16;
 /// Values per record besides the contact count: eta, yaw, and 6 per contact slot.
 pub const RECORD_VALUES: usize = 2 + 6 * MAX_RECORD_CONTACTS;
-/// Largest postcard header body (bytes); the actual one is 15–25 bytes.
+/// Room for the postcard header body (bytes); the actual one is 13–20 bytes.
 const MAX_HEADER_LEN: usize = 64;
 
 /// Plausibility bounds every stored value must satisfy (checked by the writer and the reader).
