@@ -638,8 +638,9 @@ fn payload_len(spec: &TableSpec, curves: &[&dyn CurveSamples]) -> Result<usize, 
             .checked_mul(curves.len())
             .ok_or_else(overflow)?;
     for r in spec.rails {
-        len = len
-            .checked_add(RAIL_POINT_LEN * r.y.len())
+        len = RAIL_POINT_LEN
+            .checked_mul(r.y.len())
+            .and_then(|n| len.checked_add(n))
             .ok_or_else(overflow)?;
     }
     for c in curves {
@@ -922,7 +923,7 @@ fn check_rail_points(
 // Reader
 
 /// A parsed, fully validated table borrowing its bytes.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct Table<'a> {
     /// The payload (after preamble and header).
     payload: &'a [u8],
@@ -937,6 +938,19 @@ pub struct Table<'a> {
     header_crc: u32,
     wheelset: WheelsetGeometry,
     track: TrackGeometry,
+}
+
+impl core::fmt::Debug for Table<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Table")
+            .field("len", &self.len())
+            .field("quantisation", &self.quantisation)
+            .field("wheels", &self.wheels)
+            .field("rails", &self.rails)
+            .field("curves", &self.curves)
+            .field("payload_crc", &self.payload_crc)
+            .finish()
+    }
 }
 
 impl<'a> Table<'a> {
@@ -991,7 +1005,9 @@ impl<'a> Table<'a> {
         checked_count("rail", rails, limits::MAX_RAILS)?;
         checked_count("curve", curves, limits::MAX_CURVES)?;
         let payload_len = body.payload_len as usize;
-        let end = payload_offset + payload_len;
+        let end = payload_offset
+            .checked_add(payload_len)
+            .ok_or(trunc(usize::MAX))?;
         if got < end {
             return Err(trunc(end));
         }
@@ -1324,11 +1340,19 @@ impl<'a> Table<'a> {
 }
 
 /// Iterator over the points of a stored rail profile.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct RailIter<'a> {
     bytes: &'a [u8],
     next: usize,
     left: usize,
+}
+
+impl core::fmt::Debug for RailIter<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("RailIter")
+            .field("left", &self.left)
+            .finish()
+    }
 }
 
 impl Iterator for RailIter<'_> {
@@ -1338,8 +1362,8 @@ impl Iterator for RailIter<'_> {
             return None;
         }
         let y = rd_f64(self.bytes, self.next)?;
-        let z = rd_f64(self.bytes, self.next + 8)?;
-        self.next += RAIL_POINT_LEN;
+        let z = rd_f64(self.bytes, self.next.checked_add(8)?)?;
+        self.next = self.next.checked_add(RAIL_POINT_LEN)?;
         self.left -= 1;
         Some((y, z))
     }
@@ -1351,13 +1375,24 @@ impl Iterator for RailIter<'_> {
 impl ExactSizeIterator for RailIter<'_> {}
 
 /// The samples of one type curve, read from the table bytes (O(1) per record).
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct CurveView<'a> {
     info: CurveInfo,
     wheels: usize,
     samples: usize,
     quantisation: Quantisation,
     records: &'a [u8],
+}
+
+impl core::fmt::Debug for CurveView<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("CurveView")
+            .field("info", &self.info)
+            .field("wheels", &self.wheels)
+            .field("samples", &self.samples)
+            .field("quantisation", &self.quantisation)
+            .finish()
+    }
 }
 
 impl CurveSamples for CurveView<'_> {
