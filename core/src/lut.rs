@@ -1936,4 +1936,53 @@ mod tests {
     }
 
     const GOLDEN_CRC: u32 = 0xEC89_248B;
+
+    /// Random corruption that passes the CRCs (they are recomputed) reaches the value checks:
+    /// parsing never panics, and a table that still parses yields only valid records.
+    #[test]
+    fn corruption_behind_valid_crcs_never_panics() {
+        let (buf, _, _) = build(Quantisation::F32);
+        let hl = u16::from_le_bytes([buf[10], buf[11]]) as usize;
+        let payload = buf.len() - 16 - hl;
+        let mut s = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let (mut ok, mut err) = (0, 0);
+        for _ in 0..3000 {
+            let mut b = buf.clone();
+            let at = (rnd() as usize) % payload;
+            let len = 1 + (rnd() as usize) % 8.min(payload - at);
+            let bytes: Vec<u8> = (0..len).map(|_| rnd() as u8).collect();
+            patch_payload(&mut b, at, &bytes);
+            match Table::parse(&b) {
+                Ok(t) => {
+                    ok += 1;
+                    for i in 0..t.curves() {
+                        let v = t.curve(i).unwrap();
+                        for sm in 0..v.samples() {
+                            for w in 0..v.wheels() {
+                                assert_eq!(check_record(&v.record(w, sm).unwrap()), None);
+                            }
+                        }
+                    }
+                }
+                Err(_) => err += 1,
+            }
+        }
+        // Most random values are out of range or break an offset; some land in a harmless place.
+        assert!(err > 2000, "ok {ok} err {err}");
+        // Random header bodies behind a valid header CRC.
+        for _ in 0..2000 {
+            let mut b = buf.clone();
+            let at = 16 + (rnd() as usize) % hl;
+            b[at] = rnd() as u8;
+            let c = crc32(&b[16..16 + hl]);
+            b[12..16].copy_from_slice(&c.to_le_bytes());
+            let _ = Table::parse(&b);
+        }
+    }
 }
