@@ -7,3 +7,4 @@ pub mod plot;
 pub mod setup;
 pub mod sim;
 pub mod wearloop;
+pub mod table;

@@ -8,6 +8,7 @@ pub mod contact;
 pub mod geometry;
 pub mod profile;
 pub mod simulate;
+pub mod table;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -43,6 +44,9 @@ pub enum Command {
     Simulate(Box<simulate::SimulateArgs>),
     /// Compare two wear runs (profiles, Sd/qR/conicity at matching distances, MBS runs, runtime).
     Compare(compare::CompareArgs),
+    /// Look-up table of the fast wear method: info, verify, build from MBS output.
+    #[command(subcommand)]
+    Table(table::TableCommand),
 }
 
 /// `--kind` values.
@@ -72,6 +76,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Contact(a) => contact::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Compare(a) => compare::run(&a),
+        Command::Table(c) => table::run(c),
     }
 }
 
