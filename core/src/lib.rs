@@ -30,4 +30,5 @@ pub mod profile;
 pub mod spline;
 pub mod standard;
 pub mod wear;
+pub mod wearstep;
 pub mod wheelset;

@@ -1,0 +1,1656 @@
+//! The wear step of the KTH method: from stored MBS samples to an updated wheel profile
+//! (method.md §1.3–§1.8 and §2; docs/wearstep.md).
+//!
+//! # Chain (per type curve, per wheelset, per sample)
+//! 1. **Contact detection** on the *current* profiles at the stored lateral displacement `eta`
+//!    ([`ContactGeometry::solve`], rigid + Winkler, both wheels of the wheelset at once, the rail
+//!    `rails[key.rail]` mounted on both sides, wheelset yaw ignored as GENSYS KPF does). The
+//!    wheel loads are the stored totals of the two wheels. The roll of the previous sample of the
+//!    same wheelset seeds the roll iteration (deterministic: samples run in order).
+//! 2. **Matching** of the detected Winkler patches to the stored contacts
+//!    ([`crate::mbs::WheelRecord::contacts`]): every stored contact with `N > 0` goes to the
+//!    detected patch nearest in `y_wheel` (the first one on a tie). A patch receives the sum of
+//!    the normal forces assigned to it and their force-weighted mean creepages
+//!    `c_j = Σ N_i c_i / Σ N_i`; a patch that receives nothing does not wear. The stored total
+//!    normal force of the wheel is therefore conserved exactly. A stored wheel without load
+//!    (`n = 0` or all forces 0) is *lifted*: no wear, counted in [`StepReport::lifted`]. A loaded
+//!    wheel for which detection finds no Winkler patch (no rail below it) is *undetected*: no
+//!    wear, counted in [`StepReport::undetected`] (the caller decides whether that is
+//!    acceptable).
+//! 3. Per loaded patch: **Hertz** ([`hertz::solve`]) with `A = cos γ/(2r)`,
+//!    `B = ½(κ_wheel − κ_rail)` of the detected patch (the same curvatures the Winkler
+//!    calibration uses, bounded by the detection's [`hertz::HertzLimits`]) and the matched force;
+//!    **FASTSIM 50 × 50** with the matched creepages, the key's friction and speed;
+//!    **Archard/Jendel** wear with the wear map of the side's lubrication
+//!    (`params.wear_maps[key.lubrication[side]]`); and [`WearDistribution::accumulate`] over the
+//!    sample's running distance `info.sample_spacing` (the patch `+y` points to the field side
+//!    on a left wheel, to the flange on a right wheel, fastsim.rs).
+//!
+//! # Weighting (method.md eq. §1.5)
+//! Curve `i` has `n_i` samples of spacing `Δs_i`; its simulated distance is `L_i = n_i Δs_i`
+//! and `w_{j,i}(y) = Σ_k w_{j,i,k}(y)` the wear of wheel `j` over that distance. The type curve
+//! represents the share `ω_i / Σω` of the network's running distance, so a vehicle that runs
+//! `L` metres of network runs `L ω_i/Σω` metres of curve `i` and wears
+//! `L ω_i/Σω · w_{j,i}/L_i` there. The wear **per metre of network running** is
+//!
+//! ```text
+//! r_j(y) = Σ_i (ω_i / Σ_k ω_k) · w_{j,i}(y) / L_i          [m of depth per m of running]
+//! ```
+//!
+//! (method.md's `Σ_i w_{j,i} L_tot,i / L_tot,nw` with `L_tot,i = L_tot,m ω_i/Σω` and the
+//! simulated distance divided out). The weights are normalised by their sum, so they may be
+//! shares (`info.weight`, Σ = 1) or measured running distances ([`wear_step_weighted`]).
+//!
+//! # Profiles shared by wheels
+//! `wheel_profile[j]` is the profile wheel `j` wears. The rate of a profile is the mean of the
+//! rates of the wheels mapped to it (per curve: `1/n_p` with `n_p` the number of the curve's
+//! wheels mapped to `p`). With `params.symmetric` the two wheels of each wheelset are first
+//! replaced by their mean (profiles are side-agnostic, method.md §1.1).
+//!
+//! # Step scaling (method.md §1.6)
+//! The profile rate is smoothed (`params.wear_smoothing`, a cut-off wavelength of the Reinsch
+//! smoothing spline, negative values from the smoother's ringing clamped to 0). With `r_max` the
+//! largest smoothed rate over all profiles, the step distance is
+//! `L_step = depth_limit / r_max`, capped at `distance_limit`; the step wear is
+//! `w_step(y) = L_step · r(y)` (max depth `depth_limit`, or less when the cap applies).
+//!
+//! # Profile update (method.md §1.7–§1.8)
+//! The wheel material lies above its profile curve (`r = r0 − z`): wear moves each knot along
+//! the **inward** normal `(−sin Γ, cos Γ)`, `Γ = atan(dz/dy)`:
+//! `y_new = y − w sin Γ`, `z_new = z + w cos Γ` (radius reduced: `z` grows; on the flange face,
+//! `dz/dy > 0`, the face moves toward the flange back — the flange thins). method.md writes
+//! `y + w sin Γ` in a frame whose angle has the opposite sign; docs/wearstep.md. The moved knots
+//! must stay strictly increasing in `y` (otherwise the offset curve has **folded**:
+//! [`WearStepError::Fold`]); they are rebuilt into a profile, resampled on the old profile's
+//! uniform grid (`params.profile_step`) and smoothed (`params.profile_smoothing`). On any error
+//! no profile of the caller is changed (all updates are checked before the first is stored).
+//!
+//! # Sizes
+//! [`WearWork`] holds the contact workspace (`ContactWork<1024, 1024>`, ≈ 118 KB), FASTSIM
+//! 50 × 50 (≈ 62 KB), two patch distributions and `2 · MAX_PROFILES` rate arrays of `M` bins,
+//! the smoothing scratch of `M` and `N` points and two `N`-point buffers: roughly
+//! `190 KB + 152·M + 56·N` bytes (≈ 600 KB for `N = 4096`, `M = 1301`); see
+//! `core::mem::size_of::<WearWork<N, M>>()`. Box it on the host. No recursion; besides the
+//! workspace the step keeps one or two `Profile<N>` values on the stack.
+
+use crate::contact::{ContactError, ContactGeometry, ContactWork, DetectionParams, MountedRail};
+use crate::fastsim::{Fastsim, FastsimError, FastsimInput};
+use crate::hertz::{self, HertzError, Material};
+use crate::math;
+use crate::mbs::{CurveSamples, WheelRecord};
+use crate::profile::{Profile, ProfileError};
+use crate::spline::{self, SmoothingWork};
+use crate::wear::{
+    self, ContactOnProfile, Lubrication, PatchLateral, StripWear, WearDistribution, WearError,
+    WearMap, WearModel,
+};
+use crate::wheelset::{Side, TrackGeometry, WheelsetGeometry};
+
+/// Largest number of distinct wheel profiles one step updates.
+pub const MAX_PROFILES: usize = 8;
+
+/// FASTSIM grid of the KTH method (method.md §1.3).
+const GRID: usize = 50;
+
+/// Parameters of the wear step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WearStepParams {
+    /// Largest wear depth of one step \[m\] (method.md §1.6: 0.1 mm).
+    pub depth_limit: f64,
+    /// Largest running distance of one step \[m\] (method.md §1.6: 1500 km).
+    pub distance_limit: f64,
+    /// Cut-off wavelength of the smoothing spline applied to the wear distribution \[m\]
+    /// (default 2 mm; 0 = none). \[choice, not from the source\]
+    pub wear_smoothing: f64,
+    /// Cut-off wavelength of the smoothing spline applied to the updated profile \[m\]
+    /// (default 1 mm; 0 = none). Accumulates over steps (`n` steps ≈ `n^{1/4}` × the
+    /// wavelength). \[choice, not from the source\]
+    pub profile_smoothing: f64,
+    /// Elastic constants for Hertz and FASTSIM.
+    pub material: Material,
+    /// Wheel hardness `H` \[Pa\] (Archard and the wear map's pressure border).
+    pub hardness: f64,
+    /// Wear maps indexed by lubrication: `[Dry, ManMade, Natural]`.
+    pub wear_maps: [WearMap; 3],
+    /// Contact-detection parameters.
+    pub detection: DetectionParams,
+    /// Symmetric network: average the two wheels of each wheelset (method.md §1.1).
+    pub symmetric: bool,
+    /// Resampling step of the updated profile \[m\] on the old profile's grid (default 0.05 mm,
+    /// as the CLI loads profiles; 0 keeps the moved knots).
+    pub profile_step: f64,
+}
+
+impl Default for WearStepParams {
+    fn default() -> Self {
+        Self {
+            depth_limit: 0.1e-3,
+            distance_limit: 1500e3,
+            wear_smoothing: 2e-3,
+            profile_smoothing: 1e-3,
+            material: Material::default(),
+            hardness: wear::DEFAULT_HARDNESS,
+            wear_maps: [
+                WearMap::jendel(Lubrication::Dry),
+                WearMap::jendel(Lubrication::ManMade),
+                WearMap::jendel(Lubrication::Natural),
+            ],
+            detection: DetectionParams::default(),
+            symmetric: false,
+            profile_step: 0.05e-3,
+        }
+    }
+}
+
+impl WearStepParams {
+    fn validate(&self) -> Result<(), WearStepError> {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        let ok = pos(self.depth_limit)
+            && pos(self.distance_limit)
+            && nonneg(self.wear_smoothing)
+            && nonneg(self.profile_smoothing)
+            && nonneg(self.profile_step)
+            && pos(self.hardness)
+            && self.material.is_valid()
+            && self.wear_maps.iter().all(|m| m.validate().is_ok());
+        if ok {
+            Ok(())
+        } else {
+            Err(WearStepError::InvalidParams)
+        }
+    }
+
+    fn map(&self, lubrication: Lubrication) -> WearMap {
+        let i = match lubrication {
+            Lubrication::Dry => 0,
+            Lubrication::ManMade => 1,
+            Lubrication::Natural => 2,
+        };
+        self.wear_maps.get(i).copied().unwrap_or(WearMap::DRY)
+    }
+}
+
+/// The track and vehicle the samples were simulated on.
+#[derive(Debug, Clone, Copy)]
+pub struct Rig<'a, const N: usize> {
+    /// Mounted rails, indexed by [`crate::mbs::TypeCurveKey::rail`].
+    pub rails: &'a [MountedRail<N>],
+    /// Wheelset dimensions.
+    pub wheelset: WheelsetGeometry,
+    /// Track dimensions.
+    pub track: TrackGeometry,
+}
+
+/// Why a wear step failed. Indices: `curve` = position in the caller's curve slice, `wheel` in
+/// the `1L, 1R, 2L, …` numbering, `sample` the sample index, `profile` the profile index.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WearStepError {
+    /// A parameter of [`WearStepParams`] is invalid (non-finite, non-positive limit, bad map).
+    InvalidParams,
+    /// The wear grid of [`WearWork::new`] is invalid (or `M < 4`), or FASTSIM could not be set up.
+    InvalidGrid,
+    /// No profiles, or more than [`MAX_PROFILES`].
+    ProfileCount {
+        /// Number of profiles given.
+        count: usize,
+    },
+    /// `wheel_profile` has no entry for this wheel or it names a missing profile.
+    WheelMap {
+        /// Wheel index.
+        wheel: usize,
+    },
+    /// The curve has an odd number of wheels or none.
+    WheelCount {
+        /// Curve index.
+        curve: usize,
+    },
+    /// The curve's rail index is not in [`Rig::rails`].
+    RailIndex {
+        /// Curve index.
+        curve: usize,
+        /// The rail index of the key.
+        rail: u16,
+    },
+    /// Curve description invalid: no samples, weight negative/non-finite, sample spacing, speed
+    /// or friction not positive, or the weight slice too short.
+    InvalidCurve {
+        /// Curve index.
+        curve: usize,
+    },
+    /// A record is missing or holds non-finite / negative values.
+    Record {
+        /// Curve index.
+        curve: usize,
+        /// Wheel index.
+        wheel: usize,
+        /// Sample index.
+        sample: usize,
+    },
+    /// Contact detection failed.
+    Contact {
+        /// Curve index.
+        curve: usize,
+        /// Wheel index (the left wheel of the wheelset).
+        wheel: usize,
+        /// Sample index.
+        sample: usize,
+        /// The contact error.
+        error: ContactError,
+    },
+    /// Hertz failed on a matched patch.
+    Hertz {
+        /// Curve index.
+        curve: usize,
+        /// Wheel index.
+        wheel: usize,
+        /// Sample index.
+        sample: usize,
+        /// The Hertz error.
+        error: HertzError,
+    },
+    /// FASTSIM failed on a matched patch.
+    Fastsim {
+        /// Curve index.
+        curve: usize,
+        /// Wheel index.
+        wheel: usize,
+        /// Sample index.
+        sample: usize,
+        /// The FASTSIM error.
+        error: FastsimError,
+    },
+    /// The wear evaluation or its distribution failed.
+    Wear {
+        /// Curve index.
+        curve: usize,
+        /// Wheel index.
+        wheel: usize,
+        /// Sample index.
+        sample: usize,
+        /// The wear error.
+        error: WearError,
+    },
+    /// The accumulated weights sum to zero (nothing accumulated).
+    NoWeight,
+    /// No wear at all was accumulated: the step cannot be scaled.
+    NoWear,
+    /// The normal offset of the profile folded: moved knots not strictly increasing in `y`.
+    Fold {
+        /// Profile index.
+        profile: usize,
+        /// Lateral position of the old knot where the fold starts \[m\].
+        y: f64,
+    },
+    /// The updated profile is invalid (non-finite, too few points, resampling or smoothing failed).
+    InvalidProfile {
+        /// Profile index.
+        profile: usize,
+        /// The profile error.
+        error: ProfileError,
+    },
+}
+
+impl core::fmt::Display for WearStepError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        use WearStepError as E;
+        match self {
+            E::InvalidParams => write!(f, "wear step: invalid parameters"),
+            E::InvalidGrid => write!(f, "wear step: invalid wear grid"),
+            E::ProfileCount { count } => write!(
+                f,
+                "wear step: {count} profiles given, 1..={MAX_PROFILES} supported"
+            ),
+            E::WheelMap { wheel } => write!(f, "wear step: wheel {wheel} has no valid profile"),
+            E::WheelCount { curve } => {
+                write!(
+                    f,
+                    "wear step: type curve {curve}: wheel count must be even and > 0"
+                )
+            }
+            E::RailIndex { curve, rail } => {
+                write!(f, "wear step: type curve {curve}: rail {rail} not available")
+            }
+            E::InvalidCurve { curve } => write!(
+                f,
+                "wear step: type curve {curve}: invalid description (samples, weight, spacing, speed, friction)"
+            ),
+            E::Record {
+                curve,
+                wheel,
+                sample,
+            } => write!(
+                f,
+                "wear step: type curve {curve}, wheel {wheel}, sample {sample}: record missing or invalid"
+            ),
+            E::Contact {
+                curve,
+                wheel,
+                sample,
+                error,
+            } => write!(
+                f,
+                "wear step: type curve {curve}, wheelset of wheel {wheel}, sample {sample}: {error}"
+            ),
+            E::Hertz {
+                curve,
+                wheel,
+                sample,
+                error,
+            } => write!(
+                f,
+                "wear step: type curve {curve}, wheel {wheel}, sample {sample}: {error}"
+            ),
+            E::Fastsim {
+                curve,
+                wheel,
+                sample,
+                error,
+            } => write!(
+                f,
+                "wear step: type curve {curve}, wheel {wheel}, sample {sample}: {error}"
+            ),
+            E::Wear {
+                curve,
+                wheel,
+                sample,
+                error,
+            } => write!(
+                f,
+                "wear step: type curve {curve}, wheel {wheel}, sample {sample}: {error}"
+            ),
+            E::NoWeight => write!(f, "wear step: the type-curve weights sum to zero"),
+            E::NoWear => write!(f, "wear step: no wear accumulated, the step cannot be scaled"),
+            E::Fold { profile, y } => write!(
+                f,
+                "wear step: profile {profile} folds at y = {:.3} mm (wear too deep for the local curvature)",
+                y * 1e3
+            ),
+            E::InvalidProfile { profile, error } => {
+                write!(f, "wear step: updated profile {profile} invalid: {error}")
+            }
+        }
+    }
+}
+
+/// Outcome of one wear step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// Running distance of the step `L_step` \[m\].
+    pub distance: f64,
+    /// Largest applied wear depth over all profiles \[m\] (= `depth_limit` unless capped).
+    pub max_depth: f64,
+    /// `true` when the distance cap `distance_limit` applied.
+    pub limited_by_distance: bool,
+    /// Worn cross-section area per profile `Σ w dy √(1 + z'²)` \[m²\] (0 for unused slots).
+    pub worn_area: [f64; MAX_PROFILES],
+    /// Loaded patches evaluated (over all curves, wheels, samples).
+    pub patches: u32,
+    /// Loaded wheel samples without any detected patch (no wear).
+    pub undetected: u32,
+    /// Wheel samples stored as lifted (no load, no wear).
+    pub lifted: u32,
+    /// Fraction of the worn volume that fell outside the wear grid (lost) [-].
+    pub outside_fraction: f64,
+}
+
+/// Workspace of the wear step: contact work, FASTSIM, distributions, smoothing scratch.
+/// `N` is the profile capacity, `M` the number of bins of the wear grid. See the module docs
+/// for its size.
+#[derive(Clone)]
+pub struct WearWork<const N: usize, const M: usize> {
+    contact: ContactWork<1024, 1024>,
+    fastsim: Fastsim<GRID, GRID>,
+    strips: StripWear<GRID>,
+    side: [WearDistribution<M>; 2],
+    /// Σ ω_i w_i / (L_i n_p) per profile (not yet divided by Σω).
+    rate: [[f64; M]; MAX_PROFILES],
+    /// Worn volume rate per profile, same weighting [m³/m · Σω].
+    volume_rate: [f64; MAX_PROFILES],
+    /// Applied step wear per profile (after [`apply_step`]).
+    step: [[f64; M]; MAX_PROFILES],
+    x: [f64; M],
+    sm_m: [f64; M],
+    smooth_m: SmoothingWork<M>,
+    smooth_n: SmoothingWork<N>,
+    py: [f64; N],
+    pz: [f64; N],
+    y0: f64,
+    dy: f64,
+    weight_sum: f64,
+    volume_in: f64,
+    volume_outside: f64,
+    patches: u32,
+    undetected: u32,
+    lifted: u32,
+    applied: bool,
+}
+
+impl<const N: usize, const M: usize> WearWork<N, M> {
+    /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (profile lateral coordinate \[m\]);
+    /// it must cover the worn part of the profile (e.g. `y0 = −0.070`, `dy = 0.1 mm`, `M = 1301`
+    /// for S1002). Volume outside the grid is lost and reported.
+    pub fn new(y0: f64, dy: f64) -> Result<Self, WearStepError> {
+        if M < 4 {
+            return Err(WearStepError::InvalidGrid);
+        }
+        let d = WearDistribution::<M>::new(y0, dy).map_err(|_| WearStepError::InvalidGrid)?;
+        let fastsim = Fastsim::new().map_err(|_| WearStepError::InvalidGrid)?;
+        let mut x = [0.0; M];
+        for (k, v) in x.iter_mut().enumerate() {
+            *v = d.bin_centre(k);
+        }
+        Ok(Self {
+            contact: ContactWork::new(),
+            fastsim,
+            strips: StripWear::new(),
+            side: [d, d],
+            rate: [[0.0; M]; MAX_PROFILES],
+            volume_rate: [0.0; MAX_PROFILES],
+            step: [[0.0; M]; MAX_PROFILES],
+            x,
+            sm_m: [0.0; M],
+            smooth_m: SmoothingWork::new(),
+            smooth_n: SmoothingWork::new(),
+            py: [0.0; N],
+            pz: [0.0; N],
+            y0,
+            dy,
+            weight_sum: 0.0,
+            volume_in: 0.0,
+            volume_outside: 0.0,
+            patches: 0,
+            undetected: 0,
+            lifted: 0,
+            applied: false,
+        })
+    }
+
+    /// Forget everything accumulated (grid kept). [`wear_step`] calls it first.
+    pub fn clear(&mut self) {
+        for s in self.side.iter_mut() {
+            s.clear();
+        }
+        self.rate = [[0.0; M]; MAX_PROFILES];
+        self.volume_rate = [0.0; MAX_PROFILES];
+        self.step = [[0.0; M]; MAX_PROFILES];
+        self.weight_sum = 0.0;
+        self.volume_in = 0.0;
+        self.volume_outside = 0.0;
+        self.patches = 0;
+        self.undetected = 0;
+        self.lifted = 0;
+        self.applied = false;
+    }
+
+    /// Origin and bin width of the wear grid: bin `k` covers `[y0 + k dy, y0 + (k+1) dy)`.
+    pub fn grid(&self) -> (f64, f64) {
+        (self.y0, self.dy)
+    }
+
+    /// Centre of bin `k` \[m\].
+    pub fn bin_centre(&self, k: usize) -> f64 {
+        self.y0 + (k as f64 + 0.5) * self.dy
+    }
+
+    /// Sum of the weights accumulated so far.
+    pub fn weight_sum(&self) -> f64 {
+        self.weight_sum
+    }
+
+    /// Unsmoothed wear rate of `profile` per metre of network running (normal depth \[m/m\]),
+    /// written into `out` (`r_p(y)` of the module docs). `None` for a profile out of range or
+    /// before any weight was accumulated.
+    pub fn rate(&self, profile: usize, out: &mut [f64; M]) -> Option<()> {
+        let r = self.rate.get(profile)?;
+        if self.weight_sum <= 0.0 {
+            return None;
+        }
+        for (o, v) in out.iter_mut().zip(r.iter()) {
+            *o = v / self.weight_sum;
+        }
+        Some(())
+    }
+
+    /// Worn volume of `profile` per metre of network running [m³/m] (before smoothing, including
+    /// the volume outside the grid).
+    pub fn volume_rate(&self, profile: usize) -> Option<f64> {
+        if self.weight_sum <= 0.0 {
+            return None;
+        }
+        self.volume_rate.get(profile).map(|v| v / self.weight_sum)
+    }
+
+    /// The scaled, smoothed step wear (normal depth \[m\] per bin) that the last successful
+    /// [`apply_step`] applied to `profile`; `None` before that or out of range.
+    pub fn distribution(&self, profile: usize) -> Option<&[f64; M]> {
+        if !self.applied {
+            return None;
+        }
+        self.step.get(profile)
+    }
+
+    /// Move `profile` along its inward normals by the depth `depth` given on this workspace's
+    /// grid, rebuild, resample and smooth it (module docs, "Profile update"). Fold and
+    /// validity checks as in [`apply_step`]; `index` only labels errors.
+    pub fn update_profile(
+        &mut self,
+        index: usize,
+        profile: &Profile<N>,
+        depth: &[f64; M],
+        params: &WearStepParams,
+    ) -> Result<Profile<N>, WearStepError> {
+        params.validate()?;
+        let mut scratch = Scratch {
+            py: &mut self.py,
+            pz: &mut self.pz,
+            smooth: &mut self.smooth_n,
+        };
+        moved_profile(
+            index,
+            profile,
+            depth,
+            (self.y0, self.dy),
+            params,
+            &mut scratch,
+        )
+    }
+}
+
+struct Scratch<'w, const N: usize> {
+    py: &'w mut [f64; N],
+    pz: &'w mut [f64; N],
+    smooth: &'w mut SmoothingWork<N>,
+}
+
+/// Linear interpolation of a bin-centred distribution at `y` (0 outside the grid).
+fn depth_at<const M: usize>(depth: &[f64; M], grid: (f64, f64), y: f64) -> f64 {
+    let (y0, dy) = grid;
+    let u = (y - y0) / dy - 0.5;
+    if !(u >= -0.5 && u <= M as f64 - 0.5) {
+        return 0.0;
+    }
+    let u = math::clamp(u, 0.0, (M - 1) as f64);
+    let k = math::floor(u);
+    let t = u - k;
+    let k = k as usize;
+    let a = depth.get(k).copied().unwrap_or(0.0);
+    let b = depth.get(k + 1).copied().unwrap_or(a);
+    a + t * (b - a)
+}
+
+fn moved_profile<const N: usize, const M: usize>(
+    index: usize,
+    profile: &Profile<N>,
+    depth: &[f64; M],
+    grid: (f64, f64),
+    params: &WearStepParams,
+    s: &mut Scratch<'_, N>,
+) -> Result<Profile<N>, WearStepError> {
+    let bad = |error| WearStepError::InvalidProfile {
+        profile: index,
+        error,
+    };
+    let n = profile.len().min(N);
+    let ys = profile.y();
+    let mut prev = f64::NEG_INFINITY;
+    for (i, ((&y, &z), (oy, oz))) in ys
+        .iter()
+        .zip(profile.z().iter())
+        .zip(s.py.iter_mut().zip(s.pz.iter_mut()))
+        .enumerate()
+    {
+        let w = depth_at(depth, grid, y);
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(bad(ProfileError::NonFinite { index: i }));
+        }
+        let slope = profile
+            .eval_on(i.min(n.saturating_sub(2)), y)
+            .map_or(0.0, |v| v.slope);
+        let q = math::sqrt(1.0 + slope * slope);
+        let (sin_g, cos_g) = (slope / q, 1.0 / q);
+        let (ny, nz) = (y - w * sin_g, z + w * cos_g);
+        if !(ny.is_finite() && nz.is_finite()) {
+            return Err(bad(ProfileError::NonFinite { index: i }));
+        }
+        if ny <= prev {
+            return Err(WearStepError::Fold { profile: index, y });
+        }
+        prev = ny;
+        *oy = ny;
+        *oz = nz;
+    }
+    let (py, pz) = (s.py.get(..n).unwrap_or(&[]), s.pz.get(..n).unwrap_or(&[]));
+    let moved = Profile::<N>::from_slices(profile.kind(), py, pz).map_err(bad)?;
+    let moved = if params.profile_step > 0.0 {
+        // Resample on the old profile's grid y_min_old + k·step so a uniformly spaced profile
+        // stays uniform (the contact scan visits its knots directly).
+        let step = params.profile_step;
+        let base = profile.y_min();
+        let k0 = math::ceil((moved.y_min() - base) / step - 1e-9);
+        let a = base + k0 * step;
+        let mut k1 = math::floor((moved.y_max() - a) / step + 1e-9);
+        if a + k1 * step > moved.y_max() {
+            k1 -= 1.0;
+        }
+        let b = a + k1 * step;
+        moved.resampled_range(a, b, step).map_err(bad)?
+    } else {
+        moved
+    };
+    let out = if params.profile_smoothing > 0.0 {
+        moved
+            .smoothed(params.profile_smoothing, s.smooth)
+            .map_err(bad)?
+    } else {
+        moved
+    };
+    if let Some(i) = out.z().iter().position(|z| !z.is_finite()) {
+        return Err(bad(ProfileError::NonFinite { index: i }));
+    }
+    Ok(out)
+}
+
+fn lub_side(side: Side) -> usize {
+    match side {
+        Side::Left => 0,
+        Side::Right => 1,
+    }
+}
+
+/// Relative lateral curvature `B` for Hertz: the larger of the local value at the patch point,
+/// `½(κ_w − κ_r)`, and the value implied by the Winkler patch, `4 d_max / w²` (a quadratic gap
+/// `B t²` interpenetrated by `d_max` over the width `w = 2√(d_max/B)`). On a quadratic gap both
+/// agree; on a near-conformal tread the local curvature at the centroid can be almost zero
+/// although the gap closes within the Winkler width, and the near-conformal bound alone would
+/// give a Hertz ellipse several times wider than the region in contact (up to 1 : 18, i.e.
+/// semi-axes of 30–40 mm on S1002/UIC60 1:40) and spread its wear beyond it.
+fn lateral_curvature(p: &crate::contact::ContactPoint) -> f64 {
+    let local = 0.5 * (p.curv_wheel - p.curv_rail);
+    // width along the surface (in the contact plane) and normal interpenetration
+    let w = p.width;
+    if w > 0.0 && p.penetration > 0.0 && w.is_finite() && p.penetration.is_finite() {
+        local.max(4.0 * p.penetration / (w * w))
+    } else {
+        local
+    }
+}
+
+/// Check a record and return its stored total normal force.
+fn record_load(r: &WheelRecord) -> Option<f64> {
+    if !r.eta.is_finite() {
+        return None;
+    }
+    let mut total = 0.0;
+    for c in r.contacts() {
+        let ok = c.normal_force.is_finite()
+            && c.normal_force >= 0.0
+            && c.y_wheel.is_finite()
+            && c.creepage.iter().all(|v| v.is_finite());
+        if !ok {
+            return None;
+        }
+        total += c.normal_force;
+    }
+    Some(total)
+}
+
+/// Accumulate the wear of one type curve with network weight `weight` (a share or a running
+/// distance; weights are normalised by their sum in [`apply_step`]). `curve_index` labels
+/// errors. Profiles are only read.
+#[allow(clippy::too_many_arguments)]
+pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
+    profiles: &[Profile<N>],
+    wheel_profile: &[usize],
+    curve_index: usize,
+    curve: &S,
+    weight: f64,
+    rig: &Rig<'_, N>,
+    params: &WearStepParams,
+    work: &mut WearWork<N, M>,
+) -> Result<(), WearStepError> {
+    params.validate()?;
+    if profiles.is_empty() || profiles.len() > MAX_PROFILES {
+        return Err(WearStepError::ProfileCount {
+            count: profiles.len(),
+        });
+    }
+    let ci = curve_index;
+    let info = curve.info();
+    let key = info.key;
+    let samples = curve.samples();
+    let wheels = curve.wheels();
+    let curve_ok = samples > 0
+        && weight.is_finite()
+        && weight >= 0.0
+        && info.sample_spacing.is_finite()
+        && info.sample_spacing > 0.0
+        && key.speed.is_finite()
+        && key.speed > 0.0
+        && key.friction.is_finite()
+        && key.friction > 0.0;
+    if !curve_ok {
+        return Err(WearStepError::InvalidCurve { curve: ci });
+    }
+    if wheels == 0 || !wheels.is_multiple_of(2) {
+        return Err(WearStepError::WheelCount { curve: ci });
+    }
+    let rail = rig
+        .rails
+        .get(key.rail as usize)
+        .ok_or(WearStepError::RailIndex {
+            curve: ci,
+            rail: key.rail,
+        })?;
+    // Profile of every wheel, and the number of wheels per profile.
+    let mut count = [0usize; MAX_PROFILES];
+    for j in 0..wheels {
+        let p = wheel_profile
+            .get(j)
+            .copied()
+            .filter(|&p| p < profiles.len())
+            .ok_or(WearStepError::WheelMap { wheel: j })?;
+        if let Some(c) = count.get_mut(p) {
+            *c += 1;
+        }
+    }
+    let simulated = samples as f64 * info.sample_spacing;
+    work.weight_sum += weight;
+    let mut wh = 0usize;
+    while wh + 1 < wheels {
+        let (jl, jr) = (wh, wh + 1);
+        wh += 2;
+        let (pl, pr) = match (wheel_profile.get(jl), wheel_profile.get(jr)) {
+            (Some(&a), Some(&b)) => (a, b),
+            _ => return Err(WearStepError::WheelMap { wheel: jl }),
+        };
+        let (prof_l, prof_r) = match (profiles.get(pl), profiles.get(pr)) {
+            (Some(a), Some(b)) => (a, b),
+            _ => return Err(WearStepError::WheelMap { wheel: jl }),
+        };
+        let cerr = |sample, error| WearStepError::Contact {
+            curve: ci,
+            wheel: jl,
+            sample,
+            error,
+        };
+        let geo = ContactGeometry::new(
+            [prof_l, prof_r],
+            [rail, rail],
+            rig.wheelset,
+            &rig.track,
+            params.detection,
+        )
+        .map_err(|e| cerr(0, e))?;
+        for d in work.side.iter_mut() {
+            d.clear();
+        }
+        let mut roll = 0.0;
+        for s in 0..samples {
+            let rec = |j: usize| {
+                curve
+                    .record(j, s)
+                    .filter(|r| record_load(r).is_some())
+                    .ok_or(WearStepError::Record {
+                        curve: ci,
+                        wheel: j,
+                        sample: s,
+                    })
+            };
+            let recs = [rec(jl)?, rec(jr)?];
+            let loads = [
+                record_load(&recs[0]).unwrap_or(0.0),
+                record_load(&recs[1]).unwrap_or(0.0),
+            ];
+            let eta = recs[0].eta;
+            let contact = geo
+                .solve(eta, loads, roll, &mut work.contact)
+                .map_err(|e| cerr(s, e))?;
+            roll = contact.roll;
+            for (k, side) in Side::BOTH.into_iter().enumerate() {
+                let j = jl + k;
+                let (Some(r), Some(&load)) = (recs.get(k), loads.get(k)) else {
+                    continue;
+                };
+                if load <= 0.0 {
+                    work.lifted += 1;
+                    continue;
+                }
+                let detected = &contact.wheel(side).flexible;
+                if detected.is_empty() {
+                    work.undetected += 1;
+                    continue;
+                }
+                // Matching: each stored contact to the nearest detected patch in y_wheel.
+                let mut force = [0.0f64; crate::contact::MAX_CONTACTS];
+                let mut creep = [[0.0f64; 3]; crate::contact::MAX_CONTACTS];
+                for c in r.contacts() {
+                    if c.normal_force <= 0.0 {
+                        continue;
+                    }
+                    let mut best = 0usize;
+                    let mut best_d = f64::INFINITY;
+                    for (i, p) in detected.iter().enumerate() {
+                        let dist = math::abs(p.y_wheel - c.y_wheel);
+                        if dist < best_d {
+                            best_d = dist;
+                            best = i;
+                        }
+                    }
+                    if let (Some(f), Some(cr)) = (force.get_mut(best), creep.get_mut(best)) {
+                        *f += c.normal_force;
+                        for (a, v) in cr.iter_mut().zip(c.creepage.iter()) {
+                            *a += c.normal_force * v;
+                        }
+                    }
+                }
+                let map = params.map(
+                    key.lubrication
+                        .get(lub_side(side))
+                        .copied()
+                        .unwrap_or(Lubrication::Dry),
+                );
+                let model = WearModel {
+                    map,
+                    hardness: params.hardness,
+                };
+                let lateral = match side {
+                    Side::Left => PatchLateral::TowardField,
+                    Side::Right => PatchLateral::TowardFlange,
+                };
+                for ((p, &f), cr) in detected.iter().zip(force.iter()).zip(creep.iter()) {
+                    if f <= 0.0 {
+                        continue;
+                    }
+                    let (xi, et, ph) = (cr[0] / f, cr[1] / f, cr[2] / f);
+                    let a_long = math::cos(p.angle) / (2.0 * p.rolling_radius);
+                    let b_lat = lateral_curvature(p);
+                    let hz = hertz::solve(
+                        a_long,
+                        b_lat,
+                        f,
+                        &params.material,
+                        &params.detection.hertz_limits,
+                    )
+                    .map_err(|error| WearStepError::Hertz {
+                        curve: ci,
+                        wheel: j,
+                        sample: s,
+                        error,
+                    })?;
+                    let input = FastsimInput::from_hertz(&hz, xi, et, ph, key.friction, key.speed);
+                    work.fastsim
+                        .solve(&input, &params.material)
+                        .map_err(|error| WearStepError::Fastsim {
+                            curve: ci,
+                            wheel: j,
+                            sample: s,
+                            error,
+                        })?;
+                    let werr = |error| WearStepError::Wear {
+                        curve: ci,
+                        wheel: j,
+                        sample: s,
+                        error,
+                    };
+                    wear::patch_wear(&work.fastsim, &model, &mut work.strips).map_err(werr)?;
+                    let on = ContactOnProfile {
+                        y_contact: p.y_wheel,
+                        contact_angle: p.angle,
+                        rolling_radius: p.rolling_radius,
+                        lateral,
+                    };
+                    if let Some(d) = work.side.get_mut(k) {
+                        d.accumulate(&work.strips, &on, info.sample_spacing)
+                            .map_err(werr)?;
+                    }
+                    work.patches += 1;
+                }
+            }
+        }
+        // Fold the wheelset's two distributions into the profile rates.
+        let [dl, dr] = &work.side;
+        let nl = count.get(pl).copied().unwrap_or(1).max(1) as f64;
+        let nr = count.get(pr).copied().unwrap_or(1).max(1) as f64;
+        let base = weight / simulated;
+        let targets = [(pl, nl, 0usize), (pr, nr, 1usize)];
+        for (p, np, k) in targets {
+            let f = base / np;
+            let (Some(rate), Some(vr)) = (work.rate.get_mut(p), work.volume_rate.get_mut(p)) else {
+                continue;
+            };
+            let own = if k == 0 { dl } else { dr };
+            if params.symmetric {
+                for ((r, a), b) in rate
+                    .iter_mut()
+                    .zip(dl.depth().iter())
+                    .zip(dr.depth().iter())
+                {
+                    *r += f * 0.5 * (a + b);
+                }
+                *vr += f * 0.5 * (dl.total_volume() + dr.total_volume());
+            } else {
+                for (r, a) in rate.iter_mut().zip(own.depth().iter()) {
+                    *r += f * a;
+                }
+                *vr += f * own.total_volume();
+            }
+        }
+        work.volume_in += base
+            * (dl.total_volume() - dl.volume_outside() + dr.total_volume() - dr.volume_outside());
+        work.volume_outside += base * (dl.volume_outside() + dr.volume_outside());
+    }
+    work.applied = false;
+    Ok(())
+}
+
+/// Scale the accumulated wear to one step, smooth it, and update the profiles (module docs).
+/// On error no profile is changed.
+pub fn apply_step<const N: usize, const M: usize>(
+    profiles: &mut [Profile<N>],
+    params: &WearStepParams,
+    work: &mut WearWork<N, M>,
+) -> Result<StepReport, WearStepError> {
+    params.validate()?;
+    if profiles.is_empty() || profiles.len() > MAX_PROFILES {
+        return Err(WearStepError::ProfileCount {
+            count: profiles.len(),
+        });
+    }
+    if !(work.weight_sum.is_finite() && work.weight_sum > 0.0) {
+        return Err(WearStepError::NoWeight);
+    }
+    let np = profiles.len();
+    let lambda = spline::lambda_for_wavelength(params.wear_smoothing);
+    // Smoothed per-metre rates into `step`.
+    let mut r_max = 0.0f64;
+    for p in 0..np {
+        let (Some(rate), Some(out)) = (work.rate.get(p), work.step.get_mut(p)) else {
+            continue;
+        };
+        let mut raw = [0.0; M];
+        for (o, r) in raw.iter_mut().zip(rate.iter()) {
+            *o = r / work.weight_sum;
+        }
+        if params.wear_smoothing > 0.0 {
+            spline::smoothing_spline(
+                &work.x,
+                &raw,
+                lambda,
+                out,
+                &mut work.sm_m,
+                &mut work.smooth_m,
+            )
+            .map_err(|_| WearStepError::InvalidGrid)?;
+        } else {
+            *out = raw;
+        }
+        for v in out.iter_mut() {
+            if !v.is_finite() {
+                return Err(WearStepError::NoWear);
+            }
+            *v = v.max(0.0);
+            r_max = r_max.max(*v);
+        }
+    }
+    if r_max <= 0.0 {
+        return Err(WearStepError::NoWear);
+    }
+    let mut distance = params.depth_limit / r_max;
+    let limited = distance > params.distance_limit;
+    if limited {
+        distance = params.distance_limit;
+    }
+    let mut max_depth = 0.0f64;
+    let mut worn_area = [0.0; MAX_PROFILES];
+    for p in 0..np {
+        let (Some(st), Some(prof), Some(area)) =
+            (work.step.get_mut(p), profiles.get(p), worn_area.get_mut(p))
+        else {
+            continue;
+        };
+        let mut a = 0.0;
+        for (k, v) in st.iter_mut().enumerate() {
+            *v *= distance;
+            max_depth = max_depth.max(*v);
+            let y = work.y0 + (k as f64 + 0.5) * work.dy;
+            if *v > 0.0 {
+                if let Some(sl) = prof.slope(y) {
+                    a += *v * work.dy * math::sqrt(1.0 + sl * sl);
+                }
+            }
+        }
+        *area = a;
+    }
+    // Two passes: check every update first, then store (deterministic, so identical).
+    for commit in [false, true] {
+        for p in 0..np {
+            let (Some(depth), Some(prof)) = (work.step.get(p), profiles.get_mut(p)) else {
+                continue;
+            };
+            if depth.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            let mut scratch = Scratch {
+                py: &mut work.py,
+                pz: &mut work.pz,
+                smooth: &mut work.smooth_n,
+            };
+            let new = moved_profile(p, prof, depth, (work.y0, work.dy), params, &mut scratch)?;
+            if commit {
+                *prof = new;
+            }
+        }
+    }
+    work.applied = true;
+    let total = work.volume_in + work.volume_outside;
+    Ok(StepReport {
+        distance,
+        max_depth,
+        limited_by_distance: limited,
+        worn_area,
+        patches: work.patches,
+        undetected: work.undetected,
+        lifted: work.lifted,
+        outside_fraction: if total > 0.0 {
+            work.volume_outside / total
+        } else {
+            0.0
+        },
+    })
+}
+
+/// One complete (simplified) wear step with the curves' own weights `info.weight`:
+/// [`WearWork::clear`], [`accumulate_curve`] for every curve, [`apply_step`].
+pub fn wear_step<const N: usize, const M: usize, S: CurveSamples>(
+    profiles: &mut [Profile<N>],
+    wheel_profile: &[usize],
+    curves: &[S],
+    rig: &Rig<'_, N>,
+    params: &WearStepParams,
+    work: &mut WearWork<N, M>,
+) -> Result<StepReport, WearStepError> {
+    work.clear();
+    for (i, c) in curves.iter().enumerate() {
+        let w = c.info().weight;
+        accumulate_curve(profiles, wheel_profile, i, c, w, rig, params, work)?;
+    }
+    apply_step(profiles, params, work)
+}
+
+/// As [`wear_step`] with the weights `weights[i]` instead of `info.weight` (e.g. measured
+/// running distances per type curve, issue 6); normalised by their sum.
+pub fn wear_step_weighted<const N: usize, const M: usize, S: CurveSamples>(
+    profiles: &mut [Profile<N>],
+    wheel_profile: &[usize],
+    curves: &[S],
+    weights: &[f64],
+    rig: &Rig<'_, N>,
+    params: &WearStepParams,
+    work: &mut WearWork<N, M>,
+) -> Result<StepReport, WearStepError> {
+    work.clear();
+    for (i, c) in curves.iter().enumerate() {
+        let w = *weights
+            .get(i)
+            .ok_or(WearStepError::InvalidCurve { curve: i })?;
+        accumulate_curve(profiles, wheel_profile, i, c, w, rig, params, work)?;
+    }
+    apply_step(profiles, params, work)
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::contact::{ContactPoint, WheelContacts};
+    use crate::mbs::{ContactRecord, CurveInfo, SliceSamples, TypeCurveKey, MAX_RECORD_CONTACTS};
+    use crate::profile::ProfileKind;
+    use crate::standard::{self, Inclination};
+    use std::boxed::Box;
+    use std::vec;
+    use std::vec::Vec;
+
+    const N: usize = 4096;
+    const M: usize = 1301;
+    type P = Profile<N>;
+    type Work = WearWork<N, M>;
+
+    /// Run `f` on a thread with a large stack (4096-point profiles are ~110 KB each).
+    fn big<F: FnOnce() + Send + 'static>(f: F) {
+        std::thread::Builder::new()
+            .stack_size(256 << 20)
+            .spawn(f)
+            .unwrap()
+            .join()
+            .unwrap();
+    }
+
+    struct Setup {
+        wheel: Box<P>,
+        rails: Vec<MountedRail<N>>,
+        rig_track: TrackGeometry,
+    }
+
+    fn setup() -> Setup {
+        let mut buf = vec![(0.0, 0.0); 8192];
+        let n = standard::s1002_blended_points(0.05e-3, &mut buf).unwrap();
+        let raw = P::from_points(ProfileKind::Wheel, &buf[..n]).unwrap();
+        let wheel = Box::new(raw.resampled(0.05e-3).unwrap());
+        let n = standard::uic60_points(Inclination::None, 0.1e-3, &mut buf).unwrap();
+        let rail = Box::new(P::from_points(ProfileKind::Rail, &buf[..n]).unwrap());
+        let track = TrackGeometry::default();
+        let mr = MountedRail::new(&rail, track.rail_inclination, track.gauge_depth).unwrap();
+        Setup {
+            wheel,
+            rails: vec![mr],
+            rig_track: track,
+        }
+    }
+
+    impl Setup {
+        fn rig(&self) -> Rig<'_, N> {
+            Rig {
+                rails: &self.rails,
+                wheelset: WheelsetGeometry::default(),
+                track: self.rig_track,
+            }
+        }
+        /// Winkler contact of the wheelset at `eta` with loads `[left, right]` on profile `p`.
+        fn detect(&self, p: &P, eta: f64, loads: [f64; 2]) -> [WheelContacts; 2] {
+            let geo = ContactGeometry::new(
+                [p, p],
+                [&self.rails[0], &self.rails[0]],
+                WheelsetGeometry::default(),
+                &self.rig_track,
+                DetectionParams::default(),
+            )
+            .unwrap();
+            let mut cw = Box::new(ContactWork::<1024, 1024>::new());
+            geo.solve(eta, loads, 0.0, &mut cw).unwrap().wheels
+        }
+    }
+
+    /// Stored record: one contact per detected patch with its Winkler load and `creep(patch)`.
+    fn record(
+        wc: &WheelContacts,
+        eta: f64,
+        creep: &dyn Fn(&ContactPoint) -> [f64; 3],
+    ) -> WheelRecord {
+        let mut r = WheelRecord {
+            eta,
+            ..WheelRecord::default()
+        };
+        for (slot, p) in r.contacts.iter_mut().zip(wc.flexible.iter()) {
+            *slot = ContactRecord {
+                normal_force: p.load,
+                creepage: creep(p),
+                y_wheel: p.y_wheel,
+                angle: p.angle,
+            };
+            r.n += 1;
+        }
+        assert!(r.n as usize <= MAX_RECORD_CONTACTS);
+        r
+    }
+
+    fn info(weight: f64, lub: Lubrication) -> CurveInfo {
+        CurveInfo {
+            key: TypeCurveKey {
+                curvature: 0.0,
+                speed: 20.0,
+                cant: 0.0,
+                rail: 0,
+                friction: 0.3,
+                lubrication: [lub; 2],
+            },
+            weight,
+            sample_spacing: 2.89,
+        }
+    }
+
+    /// Records for one wheelset (2 wheels) over the given etas.
+    fn records(
+        s: &Setup,
+        etas: &[f64],
+        loads: [f64; 2],
+        creep: &dyn Fn(&ContactPoint) -> [f64; 3],
+    ) -> Vec<WheelRecord> {
+        let mut v = Vec::new();
+        for &eta in etas {
+            let wc = s.detect(&s.wheel, eta, loads);
+            v.push(record(&wc[0], eta, creep));
+            v.push(record(&wc[1], eta, creep));
+        }
+        v
+    }
+
+    fn work() -> Box<Work> {
+        Box::new(Work::new(-0.070, 0.1e-3).unwrap())
+    }
+
+    fn rate_of(w: &Work, p: usize) -> Box<[f64; M]> {
+        let mut r = Box::new([0.0; M]);
+        w.rate(p, &mut r).unwrap();
+        r
+    }
+
+    /// Full sliding with pure longitudinal creepage: every element slides `|ξ|` per metre, so
+    /// the worn volume per metre is `k N |ξ| / H` (Σ p ΔA = N), with `k = k4` (dry, `V|ξ| = 1
+    /// m/s > 0.7`, `p < 0.8 H`).
+    #[test]
+    fn archard_oracle_full_sliding() {
+        big(|| {
+            let s = setup();
+            let load = 50e3;
+            let xi = 0.05;
+            let recs = records(&s, &[0.0, 0.0, 0.0], [load, load], &|_| [xi, 0.0, 0.0]);
+            let curve = SliceSamples {
+                info: info(1.0, Lubrication::Dry),
+                wheels: 2,
+                records: &recs,
+            };
+            let params = WearStepParams::default();
+            let mut w = work();
+            let profiles = [(*s.wheel).clone()];
+            accumulate_curve(
+                &profiles,
+                &[0, 0],
+                0,
+                &curve,
+                1.0,
+                &s.rig(),
+                &params,
+                &mut w,
+            )
+            .unwrap();
+            let k4 = WearMap::DRY.k[3];
+            let oracle = k4 * load * xi / params.hardness;
+            let got = w.volume_rate(0).unwrap();
+            assert!((got / oracle - 1.0).abs() < 0.01, "{got} {oracle}");
+            assert_eq!(w.patches, 6);
+            // The wear sits at the detected tread contact.
+            let wc = s.detect(&s.wheel, 0.0, [load, load]);
+            let yc = wc[0].flexible[0].y_wheel;
+            let r = rate_of(&w, 0);
+            let (mut m0, mut m1) = (0.0, 0.0);
+            for (k, v) in r.iter().enumerate() {
+                m0 += v;
+                m1 += v * w.bin_centre(k);
+            }
+            let centroid = m1 / m0;
+            assert!((centroid - yc).abs() < 0.5e-3, "{centroid} {yc}");
+            let kmax = (0..M).max_by(|&a, &b| r[a].total_cmp(&r[b])).unwrap();
+            assert!((w.bin_centre(kmax) - yc).abs() < 3e-3);
+            // volume from the depth: Σ depth · 2π r dy / cos γ
+            let p = wc[0].flexible[0];
+            let vol: f64 = r.iter().sum::<f64>() * 2.0 * math::PI * p.rolling_radius * 0.1e-3
+                / math::cos(p.angle);
+            assert!((vol / got - 1.0).abs() < 1e-3, "{vol} {got}");
+        });
+    }
+
+    fn tread_curve_records(s: &Setup) -> Vec<WheelRecord> {
+        let etas = [-2e-3, -1e-3, 0.0, 1e-3, 2e-3, 3e-3];
+        records(s, &etas, [55e3, 50e3], &|_| [2e-3, 1e-3, 0.5])
+    }
+
+    #[test]
+    fn scaling_depth_and_distance_limits() {
+        big(|| {
+            let s = setup();
+            let recs = tread_curve_records(&s);
+            let curves = [SliceSamples {
+                info: info(1.0, Lubrication::Dry),
+                wheels: 2,
+                records: &recs,
+            }];
+            let params = WearStepParams::default();
+            let mut w = work();
+            let mut profiles = [(*s.wheel).clone()];
+            let rep =
+                wear_step(&mut profiles, &[0, 0], &curves, &s.rig(), &params, &mut w).unwrap();
+            assert!(!rep.limited_by_distance, "{rep:?}");
+            assert!((rep.max_depth / params.depth_limit - 1.0).abs() < 1e-12);
+            let d = w.distribution(0).unwrap();
+            let dmax = d.iter().fold(0.0f64, |a, b| a.max(*b));
+            assert!((dmax / params.depth_limit - 1.0).abs() < 1e-12);
+            // distance ≈ depth_limit / max(raw rate): smoothing lowers the peak a little
+            let r = rate_of(&w, 0);
+            let rmax = r.iter().fold(0.0f64, |a, b| a.max(*b));
+            let est = params.depth_limit / rmax;
+            assert!(
+                rep.distance >= est * 0.999 && rep.distance < est * 1.1,
+                "{} {est}",
+                rep.distance
+            );
+            assert!(rep.distance < params.distance_limit);
+            assert_eq!((rep.lifted, rep.undetected), (0, 0));
+            assert!(rep.outside_fraction < 1e-12);
+            // Capped regime: the same wear over a 1 km cap.
+            let capped = WearStepParams {
+                distance_limit: 1000.0,
+                ..params
+            };
+            let mut profiles2 = [(*s.wheel).clone()];
+            let mut w2 = work();
+            let rep2 =
+                wear_step(&mut profiles2, &[0, 0], &curves, &s.rig(), &capped, &mut w2).unwrap();
+            assert!(rep2.limited_by_distance);
+            assert_eq!(rep2.distance, 1000.0);
+            let expect = 1000.0 * params.depth_limit / rep.distance;
+            assert!(
+                (rep2.max_depth / expect - 1.0).abs() < 1e-12,
+                "{} {expect}",
+                rep2.max_depth
+            );
+            for (a, b) in w
+                .distribution(0)
+                .unwrap()
+                .iter()
+                .zip(w2.distribution(0).unwrap())
+            {
+                assert!((b - a * 1000.0 / rep.distance).abs() <= 1e-12 * params.depth_limit);
+            }
+        });
+    }
+
+    #[test]
+    fn weights_per_unit_network_distance() {
+        big(|| {
+            let s = setup();
+            let ra = tread_curve_records(&s);
+            let rb = records(&s, &[4e-3, 5e-3], [60e3, 45e3], &|_| [-1e-3, 3e-3, -0.3]);
+            // Curve A repeated twice as long: same wear per metre.
+            let mut ra2 = ra.clone();
+            ra2.extend_from_slice(&ra);
+            let ca = SliceSamples {
+                info: info(1.0, Lubrication::Natural),
+                wheels: 2,
+                records: &ra,
+            };
+            let ca2 = SliceSamples {
+                info: info(1.0, Lubrication::Natural),
+                wheels: 2,
+                records: &ra2,
+            };
+            let cb = SliceSamples {
+                info: info(1.0, Lubrication::Dry),
+                wheels: 2,
+                records: &rb,
+            };
+            let params = WearStepParams::default();
+            let profiles = [(*s.wheel).clone()];
+            let rig = s.rig();
+            let one = |c: &SliceSamples<'_>, wgt: f64| {
+                let mut w = work();
+                accumulate_curve(&profiles, &[0, 0], 0, c, wgt, &rig, &params, &mut w).unwrap();
+                rate_of(&w, 0)
+            };
+            let a = one(&ca, 1.0);
+            let a2 = one(&ca2, 3.0);
+            let b = one(&cb, 1.0);
+            let amax = a.iter().fold(0.0f64, |x, y| x.max(*y));
+            // (not bit-identical: the repeated samples start from a different roll guess)
+            let dev = a
+                .iter()
+                .zip(a2.iter())
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            assert!(dev <= 1e-6 * amax, "{dev} {amax}");
+            for (wa, wb) in [(1.0, 1.0), (2.0, 0.5), (0.3, 0.7)] {
+                let mut w = work();
+                accumulate_curve(&profiles, &[0, 0], 0, &ca, wa, &rig, &params, &mut w).unwrap();
+                accumulate_curve(&profiles, &[0, 0], 1, &cb, wb, &rig, &params, &mut w).unwrap();
+                let r = rate_of(&w, 0);
+                for ((x, y), z) in a.iter().zip(b.iter()).zip(r.iter()) {
+                    let e = (wa * x + wb * y) / (wa + wb);
+                    assert!((z - e).abs() <= 1e-12 * amax, "{wa} {wb}: {z} {e}");
+                }
+            }
+            // wear_step_weighted with the info weights reproduces wear_step bit for bit.
+            let curves = [ca, cb];
+            let mut p1 = [(*s.wheel).clone()];
+            let mut p2 = [(*s.wheel).clone()];
+            let r1 = wear_step(&mut p1, &[0, 0], &curves, &rig, &params, &mut work()).unwrap();
+            let r2 = wear_step_weighted(
+                &mut p2,
+                &[0, 0],
+                &curves,
+                &[1.0, 1.0],
+                &rig,
+                &params,
+                &mut work(),
+            )
+            .unwrap();
+            assert_eq!(r1, r2);
+            assert!(p1[0]
+                .z()
+                .iter()
+                .zip(p2[0].z())
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+        });
+    }
+
+    /// Flange samples wear the flange, tread samples the tread (left wheel → profile 0,
+    /// right wheel → profile 1).
+    #[test]
+    fn flange_and_tread_samples() {
+        big(|| {
+            let s = setup();
+            let creep = |p: &ContactPoint| {
+                if p.angle > 0.5 {
+                    [1e-3, 2e-2, 1.0]
+                } else {
+                    [1e-3, 1e-3, 0.1]
+                }
+            };
+            let flange = records(&s, &[7.5e-3, 8e-3, 8.5e-3], [60e3, 40e3], &creep);
+            assert!(flange
+                .iter()
+                .step_by(2)
+                .any(|r| r.contacts().iter().any(|c| c.angle > 0.8)));
+            let tread = records(&s, &[0.0, 0.5e-3], [50e3, 50e3], &creep);
+            let params = WearStepParams::default();
+            let profiles = [(*s.wheel).clone(), (*s.wheel).clone()];
+            let rig = s.rig();
+            let fraction_below = |recs: &[WheelRecord], p: usize, y_lim: f64| {
+                let c = SliceSamples {
+                    info: info(1.0, Lubrication::Dry),
+                    wheels: 2,
+                    records: recs,
+                };
+                let mut w = work();
+                accumulate_curve(&profiles, &[0, 1], 0, &c, 1.0, &rig, &params, &mut w).unwrap();
+                let r = rate_of(&w, p);
+                let tot: f64 = r.iter().sum();
+                let below: f64 = (0..M)
+                    .filter(|&k| w.bin_centre(k) < y_lim)
+                    .map(|k| r[k])
+                    .sum();
+                below / tot
+            };
+            // left wheel in flange contact: most of its wear on the flange (y < −30 mm; the
+            // flange root of S1002 is near −30 mm, the flange contact near −42 mm)
+            let f = fraction_below(&flange, 0, -0.030);
+            assert!(f > 0.5, "flange fraction {f}");
+            // the right wheel (toward its field side) wears its tread only
+            assert!(fraction_below(&flange, 1, -0.03) < 1e-9);
+            // tread samples: no flange wear on either wheel
+            // (the near-conformal tread patches of S1002 on UIC60 1:40 are ~20 mm wide)
+            let (t0, t1) = (
+                fraction_below(&tread, 0, -0.03),
+                fraction_below(&tread, 1, -0.03),
+            );
+            assert!(t0 < 1e-9 && t1 < 1e-9, "{t0} {t1}");
+        });
+    }
+
+    #[test]
+    fn profile_update_removes_material_consistently() {
+        big(|| {
+            let s = setup();
+            let recs = tread_curve_records(&s);
+            let curves = [SliceSamples {
+                info: info(1.0, Lubrication::Natural),
+                wheels: 2,
+                records: &recs,
+            }];
+            let params = WearStepParams::default();
+            let mut w = work();
+            let old = (*s.wheel).clone();
+            // Reference: the old profile through the same resampling and smoothing, no wear.
+            let zero = Box::new([0.0; M]);
+            let reference = w.update_profile(0, &old, &zero, &params).unwrap();
+            let mut profiles = [old.clone()];
+            let rep =
+                wear_step(&mut profiles, &[0, 0], &curves, &s.rig(), &params, &mut w).unwrap();
+            let new = &profiles[0];
+            // valid, uniform, same grid
+            assert_eq!(new.len(), reference.len());
+            assert!(new
+                .y()
+                .windows(2)
+                .all(|p| ((p[1] - p[0]) - 0.05e-3).abs() < 1e-9));
+            // material removed: the surface moved up (r = r0 − z decreased) everywhere
+            let mut area = 0.0;
+            let mut dmax = 0.0f64;
+            let mut dmin = 0.0f64;
+            let ys = new.y();
+            for i in 0..ys.len() {
+                let dz = new.z()[i] - reference.z()[i];
+                // tolerance: at the edges of the worn zone, where the wear falls to zero with a kink, the
+                // profile smoother rings outward by up to 0.13 µm (1.3e-3 of the depth)
+                dmin = dmin.min(dz);
+                assert!(dz >= -2e-3 * params.depth_limit, "y = {} dz = {dz}", ys[i]);
+                dmax = dmax.max(dz);
+                if i > 0 {
+                    let dz0 = new.z()[i - 1] - reference.z()[i - 1];
+                    area += 0.5 * (dz + dz0) * (ys[i] - ys[i - 1]);
+                }
+            }
+            std::println!(
+                "profile update: dz in [{dmin:e}, {dmax:e}] m; area {area:e} m2, report {:e} m2",
+                rep.worn_area[0]
+            );
+            // the deepest vertical change is the deepest normal wear over cos Γ (tread: Γ < 0.1)
+            assert!(
+                dmax >= rep.max_depth && dmax < 1.01 * rep.max_depth,
+                "{dmax} {}",
+                rep.max_depth
+            );
+            assert!(
+                (area / rep.worn_area[0] - 1.0).abs() < 0.02,
+                "{area} {}",
+                rep.worn_area[0]
+            );
+            // the distribution's volume (2π r · area) matches the accumulated volume over the step
+            let vol = w.volume_rate(0).unwrap() * rep.distance;
+            let r0 = 0.46;
+            assert!((2.0 * math::PI * r0 * rep.worn_area[0] / vol - 1.0).abs() < 0.02);
+            // the untouched flange keeps its shape
+            let y = -0.045;
+            let i = ys.iter().position(|v| (*v - y).abs() < 1e-6).unwrap();
+            assert!((new.z()[i] - reference.z()[i]).abs() < 1e-8);
+        });
+    }
+
+    #[test]
+    fn fold_is_an_error_and_leaves_the_profile() {
+        big(|| {
+            let s = setup();
+            let params = WearStepParams::default();
+            let mut w = work();
+            let old = (*s.wheel).clone();
+            // a 5 mm spike on the flange face (slope ≈ 1 or more)
+            let yf = -0.040;
+            assert!(old.slope(yf).unwrap().abs() > 0.5);
+            let k = ((yf + 0.070) / 0.1e-3) as usize;
+            let mut spike = Box::new([0.0; M]);
+            spike[k] = 5e-3;
+            match w.update_profile(0, &old, &spike, &params) {
+                Err(WearStepError::Fold { profile: 0, y }) => assert!((y - yf).abs() < 1e-3),
+                other => panic!("{other:?}"),
+            }
+            // through apply_step: accumulated spike scaled to a 5 mm step
+            w.clear();
+            w.rate[0][k] = 1e-9;
+            w.weight_sum = 1.0;
+            let p = WearStepParams {
+                depth_limit: 5e-3,
+                wear_smoothing: 0.0,
+                ..params
+            };
+            let mut profiles = [old.clone()];
+            let e = apply_step(&mut profiles, &p, &mut w).unwrap_err();
+            assert!(matches!(e, WearStepError::Fold { .. }), "{e}");
+            assert!(w.distribution(0).is_none());
+            let same = profiles[0]
+                .y()
+                .iter()
+                .zip(old.y())
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+                && profiles[0]
+                    .z()
+                    .iter()
+                    .zip(old.z())
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same && profiles[0].len() == old.len());
+        });
+    }
+
+    #[test]
+    fn deterministic_and_counts() {
+        big(|| {
+            let s = setup();
+            let mut recs = tread_curve_records(&s);
+            // a lifted right wheel in the first sample (its load stays 0 in detection)
+            recs[1].n = 0;
+            let curves = [SliceSamples {
+                info: info(1.0, Lubrication::Natural),
+                wheels: 2,
+                records: &recs,
+            }];
+            let params = WearStepParams {
+                symmetric: true,
+                ..WearStepParams::default()
+            };
+            let run = || {
+                let mut p = [(*s.wheel).clone()];
+                let mut w = work();
+                let r = wear_step(&mut p, &[0, 0], &curves, &s.rig(), &params, &mut w).unwrap();
+                (r, p)
+            };
+            let (r1, p1) = run();
+            let (r2, p2) = run();
+            assert_eq!(r1.lifted, 1);
+            assert_eq!(r1.distance.to_bits(), r2.distance.to_bits());
+            assert_eq!(r1, r2);
+            assert!(p1[0]
+                .z()
+                .iter()
+                .zip(p2[0].z())
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
+            // errors name the curve/wheel/sample
+            let mut broken = recs.clone();
+            broken[3].contacts[0].normal_force = f64::NAN;
+            let bad = [SliceSamples {
+                info: info(1.0, Lubrication::Natural),
+                wheels: 2,
+                records: &broken,
+            }];
+            let mut p = [(*s.wheel).clone()];
+            let e = wear_step(&mut p, &[0, 0], &bad, &s.rig(), &params, &mut work()).unwrap_err();
+            assert_eq!(
+                e,
+                WearStepError::Record {
+                    curve: 0,
+                    wheel: 1,
+                    sample: 1
+                }
+            );
+            let e = wear_step(&mut p, &[0], &curves, &s.rig(), &params, &mut work()).unwrap_err();
+            assert_eq!(e, WearStepError::WheelMap { wheel: 1 });
+            assert!(std::format!("{e}").contains("wheel 1"));
+        });
+    }
+}
