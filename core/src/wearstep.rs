@@ -936,8 +936,8 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
                 *vr += f * own.total_volume();
             }
         }
-        work.volume_in += base
-            * (dl.total_volume() - dl.volume_outside() + dr.total_volume() - dr.volume_outside());
+        let inside = |d: &WearDistribution<M>| d.volume().iter().sum::<f64>();
+        work.volume_in += base * (inside(dl) + inside(dr));
         work.volume_outside += base * (dl.volume_outside() + dr.volume_outside());
     }
     work.applied = false;

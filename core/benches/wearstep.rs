@@ -1,0 +1,155 @@
+//! Wear-step benchmark (docs/wearstep.md, docs/performance.md): one simplified wear step on
+//! 8 type curves × 35 samples × 8 wheels (4 wheelsets) — contact detection on the current
+//! profile, matching, Hertz + FASTSIM 50 × 50 + Archard per patch, weighting, scaling, smoothing
+//! and the profile update. New S1002 (blended, resampled at 0.05 mm) on UIC60 1:40; the stored
+//! contacts are made by detection on the new profile with plausible creepages (tread
+//! `ξ = η = 1e-3, φ = 0.3 /m`; flange `η = 1e-2, φ = 2 /m`) and lateral displacements that grow
+//! with the curvature (leading wheelsets toward the flange). Issue target: ≤ 50 ms on one core.
+//!
+//! Run: `cargo bench -p wearcore --bench wearstep`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use wearcore::contact::{ContactGeometry, ContactWork, DetectionParams, MountedRail};
+use wearcore::mbs::{ContactRecord, CurveInfo, SliceSamples, TypeCurveKey, WheelRecord};
+use wearcore::profile::{Profile, ProfileKind};
+use wearcore::standard::{self, Inclination};
+use wearcore::wear::Lubrication;
+use wearcore::wearstep::{wear_step, Rig, WearStepParams, WearWork};
+use wearcore::wheelset::{TrackGeometry, WheelsetGeometry};
+
+type P = Profile<4096>;
+const M: usize = 1301;
+const SAMPLES: usize = 35;
+
+fn bench(c: &mut Criterion) {
+    let mut buf = vec![(0.0, 0.0); 8192];
+    let n = standard::s1002_blended_points(0.05e-3, &mut buf).expect("s1002");
+    let raw = P::from_points(ProfileKind::Wheel, &buf[..n]).expect("wheel");
+    let wheel = Box::new(raw.resampled(0.05e-3).expect("resample"));
+    let n = standard::uic60_points(Inclination::None, 0.1e-3, &mut buf).expect("uic60");
+    let rail = Box::new(P::from_points(ProfileKind::Rail, &buf[..n]).expect("rail"));
+    let track = TrackGeometry::default();
+    let rails =
+        vec![MountedRail::new(&rail, track.rail_inclination, track.gauge_depth).expect("mount")];
+    let rig = Rig {
+        rails: &rails,
+        wheelset: WheelsetGeometry::default(),
+        track,
+    };
+    let geo = ContactGeometry::new(
+        [&*wheel, &*wheel],
+        [&rails[0], &rails[0]],
+        WheelsetGeometry::default(),
+        &track,
+        DetectionParams::default(),
+    )
+    .expect("geometry");
+    let mut cw = Box::new(ContactWork::<1024, 1024>::new());
+    // method.md §1.1 simulation set: radius [m], speed [km/h]; weights plausible shares.
+    let set = [
+        (338.0, 60.0, 0.05),
+        (432.0, 74.0, 0.05),
+        (574.0, 92.0, 0.08),
+        (676.0, 98.0, 0.08),
+        (895.0, 113.0, 0.10),
+        (1204.0, 120.0, 0.12),
+        (2035.0, 120.0, 0.12),
+        (f64::INFINITY, 120.0, 0.40),
+    ];
+    let mut tables: Vec<(CurveInfo, Vec<WheelRecord>)> = Vec::new();
+    for &(radius, kmh, weight) in &set {
+        let curvature = 1.0 / radius;
+        let sharp = radius < 600.0;
+        let info = CurveInfo {
+            key: TypeCurveKey {
+                curvature,
+                speed: kmh / 3.6,
+                cant: 0.0,
+                rail: 0,
+                friction: 0.3,
+                lubrication: if sharp {
+                    [Lubrication::Natural, Lubrication::ManMade]
+                } else {
+                    [Lubrication::Natural; 2]
+                },
+            },
+            weight,
+            sample_spacing: 2.89,
+        };
+        let mut recs = Vec::with_capacity(SAMPLES * 8);
+        for s in 0..SAMPLES {
+            for ws in 0..4 {
+                let leading = ws % 2 == 0;
+                let mean = if leading {
+                    2.8 * curvature * 1e3
+                } else {
+                    0.5 * curvature * 1e3
+                };
+                let eta = (mean + (s as f64 * 0.7 + ws as f64).sin()) * 1e-3;
+                let loads = [55e3 + 8e6 * curvature, 55e3 - 8e6 * curvature];
+                let wc = geo.solve(eta, loads, 0.0, &mut cw).expect("detect").wheels;
+                for w in &wc {
+                    let mut r = WheelRecord {
+                        eta,
+                        ..WheelRecord::default()
+                    };
+                    for (slot, p) in r.contacts.iter_mut().zip(w.flexible.iter()) {
+                        let creep = if p.angle > 0.5 {
+                            [1e-3, 1e-2, 2.0]
+                        } else {
+                            [1e-3, 1e-3, 0.3]
+                        };
+                        *slot = ContactRecord {
+                            normal_force: p.load,
+                            creepage: creep,
+                            y_wheel: p.y_wheel,
+                            angle: p.angle,
+                        };
+                        r.n += 1;
+                    }
+                    recs.push(r);
+                }
+            }
+        }
+        tables.push((info, recs));
+    }
+    let curves: Vec<SliceSamples<'_>> = tables
+        .iter()
+        .map(|(info, recs)| SliceSamples {
+            info: *info,
+            wheels: 8,
+            records: recs,
+        })
+        .collect();
+    let params = WearStepParams::default();
+    let mut work = Box::new(WearWork::<4096, M>::new(-0.070, 0.1e-3).expect("work"));
+    let map = [0usize; 8];
+    let mut profiles = vec![(*wheel).clone()];
+    let rep = wear_step(&mut profiles, &map, &curves, &rig, &params, &mut work).expect("step");
+    eprintln!(
+        "wear step: {rep:?}; size_of::<WearWork<4096, {M}>>() = {} bytes",
+        std::mem::size_of::<WearWork<4096, M>>()
+    );
+    c.bench_function("wear_step_8curves_35samples_8wheels", |b| {
+        b.iter(|| {
+            profiles[0] = (*wheel).clone();
+            wear_step(
+                &mut profiles,
+                black_box(&map),
+                &curves,
+                &rig,
+                &params,
+                &mut work,
+            )
+            .map(|r| r.distance)
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20);
+    targets = bench
+}
+criterion_main!(benches);
