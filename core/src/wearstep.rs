@@ -62,14 +62,18 @@
 //! `y + w sin Γ` in a frame whose angle has the opposite sign; docs/wearstep.md. The moved knots
 //! must stay strictly increasing in `y` (otherwise the offset curve has **folded**:
 //! [`WearStepError::Fold`]); they are rebuilt into a profile, resampled on the old profile's
-//! uniform grid (`params.profile_step`) and smoothed (`params.profile_smoothing`). On any error
+//! uniform grid (`params.profile_step`) and smoothed (`params.profile_smoothing`) **locally**:
+//! the smoothed heights are used within `2L` of the worn zone (bins deeper than 1e-4 of the
+//! deepest), blended linearly into the unsmoothed ones over the next `2L`; unworn parts keep
+//! their knots (a global natural smoothing spline moves the steep flange-back end of a new
+//! S1002 by 1.1 mm and rings by ~5 µm at its flange-face joints, every step). On any error
 //! no profile of the caller is changed (all updates are checked before the first is stored).
 //!
 //! # Sizes
 //! [`WearWork`] holds the contact workspace (`ContactWork<1024, 1024>`, ≈ 118 KB), FASTSIM
 //! 50 × 50 (≈ 62 KB), two patch distributions and `2 · MAX_PROFILES` rate arrays of `M` bins,
 //! the smoothing scratch of `M` and `N` points and two `N`-point buffers: roughly
-//! `190 KB + 152·M + 56·N` bytes (≈ 600 KB for `N = 4096`, `M = 1301`); see
+//! `190 KB + 152·M + 56·N` bytes (700 064 bytes for `N = 4096`, `M = 1301`); see
 //! `core::mem::size_of::<WearWork<N, M>>()`. Box it on the host. No recursion; besides the
 //! workspace the step keeps one or two `Profile<N>` values on the stack.
 
@@ -579,6 +583,20 @@ fn depth_at<const M: usize>(depth: &[f64; M], grid: (f64, f64), y: f64) -> f64 {
     a + t * (b - a)
 }
 
+/// Lateral extent `[lo, hi]` (bin edges) of the bins deeper than 1e-4 of the deepest one (the
+/// smoothing spline leaves far tails of ~1e-20 that are not wear), `None` if nothing wore.
+fn worn_extent<const M: usize>(depth: &[f64; M], grid: (f64, f64)) -> Option<(f64, f64)> {
+    let (y0, dy) = grid;
+    let top = depth.iter().fold(0.0f64, |a, b| a.max(*b));
+    if top <= 0.0 {
+        return None;
+    }
+    let floor = 1e-4 * top;
+    let first = depth.iter().position(|v| *v > floor)?;
+    let last = depth.iter().rposition(|v| *v > floor)?;
+    Some((y0 + first as f64 * dy, y0 + (last + 1) as f64 * dy))
+}
+
 fn moved_profile<const N: usize, const M: usize>(
     index: usize,
     profile: &Profile<N>,
@@ -638,12 +656,38 @@ fn moved_profile<const N: usize, const M: usize>(
     } else {
         moved
     };
-    let out = if params.profile_smoothing > 0.0 {
-        moved
-            .smoothed(params.profile_smoothing, s.smooth)
-            .map_err(bad)?
-    } else {
-        moved
+    let out = match worn_extent(depth, grid) {
+        Some((lo, hi)) if params.profile_smoothing > 0.0 => {
+            // Smooth only where the profile changed: weight 1 within `2L` of the worn zone,
+            // falling linearly to 0 over the next `2L` (L = profile_smoothing). Unworn parts keep
+            // their knots exactly (a global smoothing would move the near-vertical flange back
+            // of a new S1002 by ~1 mm at its end and ring by µm at its joints, every step).
+            let sm = moved
+                .smoothed(params.profile_smoothing, s.smooth)
+                .map_err(bad)?;
+            let margin = 2.0 * params.profile_smoothing;
+            let nn = moved.len().min(N);
+            for (((y, z), (&yu, &zu)), &zs) in
+                s.py.iter_mut()
+                    .zip(s.pz.iter_mut())
+                    .zip(moved.y().iter().zip(moved.z().iter()))
+                    .zip(sm.z().iter())
+            {
+                let d = if yu < lo {
+                    lo - yu
+                } else if yu > hi {
+                    yu - hi
+                } else {
+                    0.0
+                };
+                let chi = math::clamp(2.0 - d / margin, 0.0, 1.0);
+                *y = yu;
+                *z = zu + chi * (zs - zu);
+            }
+            let (py, pz) = (s.py.get(..nn).unwrap_or(&[]), s.pz.get(..nn).unwrap_or(&[]));
+            Profile::<N>::from_slices(profile.kind(), py, pz).map_err(bad)?
+        }
+        _ => moved,
     };
     if let Some(i) = out.z().iter().position(|z| !z.is_finite()) {
         return Err(bad(ProfileError::NonFinite { index: i }));
@@ -756,6 +800,11 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
     }
     let simulated = samples as f64 * info.sample_spacing;
     work.weight_sum += weight;
+    work.applied = false;
+    if weight == 0.0 {
+        // Contributes nothing (a type curve not run, issue 6); not evaluated, not counted.
+        return Ok(());
+    }
     let mut wh = 0usize;
     while wh + 1 < wheels {
         let (jl, jr) = (wh, wh + 1);
@@ -1268,6 +1317,7 @@ mod tests {
             let oracle = k4 * load * xi / params.hardness;
             let got = w.volume_rate(0).unwrap();
             assert!((got / oracle - 1.0).abs() < 0.01, "{got} {oracle}");
+            std::println!("oracle: volume rate {got:e} vs k N |xi| / H = {oracle:e} m3/m");
             assert_eq!(w.patches, 6);
             // The wear sits at the detected tread contact.
             let wc = s.detect(&s.wheel, 0.0, [load, load]);
@@ -1280,6 +1330,7 @@ mod tests {
             }
             let centroid = m1 / m0;
             assert!((centroid - yc).abs() < 0.5e-3, "{centroid} {yc}");
+            std::println!("oracle: wear centroid {centroid:e} m, detected patch {yc:e} m");
             let kmax = (0..M).max_by(|&a, &b| r[a].total_cmp(&r[b])).unwrap();
             assert!((w.bin_centre(kmax) - yc).abs() < 3e-3);
             // volume from the depth: Σ depth · 2π r dy / cos γ
@@ -1501,6 +1552,13 @@ mod tests {
             // Reference: the old profile through the same resampling and smoothing, no wear.
             let zero = Box::new([0.0; M]);
             let reference = w.update_profile(0, &old, &zero, &params).unwrap();
+            // no wear: the profile comes back unchanged (resampled on its own grid, no smoothing)
+            let shift = old
+                .z()
+                .iter()
+                .zip(reference.z())
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(shift < 1e-15, "{shift}");
             let mut profiles = [old.clone()];
             let rep =
                 wear_step(&mut profiles, &[0, 0], &curves, &s.rig(), &params, &mut w).unwrap();
@@ -1547,10 +1605,10 @@ mod tests {
             let vol = w.volume_rate(0).unwrap() * rep.distance;
             let r0 = 0.46;
             assert!((2.0 * math::PI * r0 * rep.worn_area[0] / vol - 1.0).abs() < 0.02);
-            // the untouched flange keeps its shape
+            // the untouched flange keeps its knots (smoothing is local to the worn zone)
             let y = -0.045;
             let i = ys.iter().position(|v| (*v - y).abs() < 1e-6).unwrap();
-            assert!((new.z()[i] - reference.z()[i]).abs() < 1e-8);
+            assert!((new.z()[i] - old.z()[i]).abs() < 1e-12);
         });
     }
 
@@ -1595,6 +1653,44 @@ mod tests {
                     .zip(old.z())
                     .all(|(a, b)| a.to_bits() == b.to_bits());
             assert!(same && profiles[0].len() == old.len());
+        });
+    }
+
+    /// Symmetric network: each wheel's rate becomes the mean of its wheelset's two wheels.
+    #[test]
+    fn symmetric_averages_the_wheelset() {
+        big(|| {
+            let s = setup();
+            let recs = records(&s, &[3e-3, 4e-3], [60e3, 45e3], &|_| [1e-3, 2e-3, 0.3]);
+            let c = SliceSamples {
+                info: info(1.0, Lubrication::Dry),
+                wheels: 2,
+                records: &recs,
+            };
+            let profiles = [(*s.wheel).clone(), (*s.wheel).clone()];
+            let rig = s.rig();
+            let run = |symmetric| {
+                let params = WearStepParams {
+                    symmetric,
+                    ..WearStepParams::default()
+                };
+                let mut w = work();
+                accumulate_curve(&profiles, &[0, 1], 0, &c, 1.0, &rig, &params, &mut w).unwrap();
+                (rate_of(&w, 0), rate_of(&w, 1))
+            };
+            let (l, r) = run(false);
+            let (sl, sr) = run(true);
+            let top = l.iter().chain(r.iter()).fold(0.0f64, |a, b| a.max(*b));
+            // the two wheels wear differently (left toward its flange, right toward its field)
+            let diff = l
+                .iter()
+                .zip(r.iter())
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(diff > 0.1 * top);
+            for k in 0..M {
+                let mean = 0.5 * (l[k] + r[k]);
+                assert!((sl[k] - mean).abs() <= 1e-12 * top && (sr[k] - mean).abs() <= 1e-12 * top);
+            }
         });
     }
 
