@@ -8,18 +8,21 @@
 //!    wheel loads are the stored totals of the two wheels. The roll of the previous sample of the
 //!    same wheelset seeds the roll iteration (deterministic: samples run in order).
 //! 2. **Matching** of the detected Winkler patches to the stored contacts
-//!    ([`crate::mbs::WheelRecord::contacts`]): every stored contact with `N > 0` goes to the
-//!    detected patch nearest in `y_wheel` (the first one on a tie). A patch receives the sum of
-//!    the normal forces assigned to it and their force-weighted mean creepages
-//!    `c_j = Σ N_i c_i / Σ N_i`; a patch that receives nothing does not wear. The stored total
-//!    normal force of the wheel is therefore conserved exactly. A stored wheel without load
+//!    ([`crate::mbs::WheelRecord::contacts`], [`match_contacts`]): every detected patch belongs
+//!    to the loaded stored contact nearest in `y_wheel`; a stored contact shares its normal force
+//!    among its patches in proportion to their Winkler loads, with its own creepages; a stored
+//!    contact that owns no patch gives its force to the patch nearest to it. A patch's creepages
+//!    are the force-weighted mean of what it received. The stored total normal force of the
+//!    wheel is conserved exactly. (Assigning each stored contact to its nearest patch instead
+//!    put a whole 50 kN stored tread force on a 240 N side patch of a worn profile — p0 ≈ 3 GPa,
+//!    seizure wear, a step 100× shorter.) A stored wheel without load
 //!    (`n = 0` or all forces 0) is *lifted*: no wear, counted in [`StepReport::lifted`]. A loaded
 //!    wheel for which detection finds no Winkler patch (no rail below it) is *undetected*: no
 //!    wear, counted in [`StepReport::undetected`] (the caller decides whether that is
 //!    acceptable).
-//! 3. Per loaded patch: **Hertz** ([`hertz::solve`]) with `A = cos γ/(2r)`,
-//!    `B = ½(κ_wheel − κ_rail)` of the detected patch (the same curvatures the Winkler
-//!    calibration uses, bounded by the detection's [`hertz::HertzLimits`]) and the matched force;
+//! 3. Per loaded patch: **Hertz** ([`hertz::solve`]) with `A = cos γ/(2r)` and the patch's
+//!    equivalent lateral curvature `B = 4 d_max / w²` (see [`lateral_curvature`]; bounded by the
+//!    detection's [`hertz::HertzLimits`]) and the matched force;
 //!    **FASTSIM 50 × 50** with the matched creepages, the key's friction and speed;
 //!    **Archard/Jendel** wear with the wear map of the side's lubrication
 //!    (`params.wear_maps[key.lubrication[side]]`); and [`WearDistribution::accumulate`] over the
@@ -77,11 +80,14 @@
 //! `core::mem::size_of::<WearWork<N, M>>()`. Box it on the host. No recursion; besides the
 //! workspace the step keeps one or two `Profile<N>` values on the stack.
 
-use crate::contact::{ContactError, ContactGeometry, ContactWork, DetectionParams, MountedRail};
+use crate::contact::{
+    ContactError, ContactGeometry, ContactPoint, ContactWork, DetectionParams, MountedRail,
+    MAX_CONTACTS,
+};
 use crate::fastsim::{Fastsim, FastsimError, FastsimInput};
 use crate::hertz::{self, HertzError, Material};
 use crate::math;
-use crate::mbs::{CurveSamples, WheelRecord};
+use crate::mbs::{ContactRecord, CurveSamples, WheelRecord};
 use crate::profile::{Profile, ProfileError};
 use crate::spline::{self, SmoothingWork};
 use crate::wear::{
@@ -702,19 +708,101 @@ fn lub_side(side: Side) -> usize {
     }
 }
 
-/// Relative lateral curvature `B` for Hertz: the larger of the local value at the patch point,
-/// `½(κ_w − κ_r)`, and the value implied by the Winkler patch, `4 d_max / w²` (a quadratic gap
-/// `B t²` interpenetrated by `d_max` over the width `w = 2√(d_max/B)`). On a quadratic gap both
-/// agree; on a near-conformal tread the local curvature at the centroid can be almost zero
-/// although the gap closes within the Winkler width, and the near-conformal bound alone would
-/// give a Hertz ellipse several times wider than the region in contact (up to 1 : 18, i.e.
-/// semi-axes of 30–40 mm on S1002/UIC60 1:40) and spread its wear beyond it.
-fn lateral_curvature(p: &crate::contact::ContactPoint) -> f64 {
+/// Index of the element of `ys` nearest to `y` (first on a tie); `None` if empty.
+fn nearest(ys: impl Iterator<Item = f64>, y: f64) -> Option<usize> {
+    let mut best = None;
+    let mut best_d = f64::INFINITY;
+    for (i, v) in ys.enumerate() {
+        let d = math::abs(v - y);
+        if d < best_d {
+            best_d = d;
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// Share the stored contacts' normal forces and creepages among the detected patches
+/// (module docs, "Matching"): `force[j]` = normal force of patch `j` \[N\], `creep[j]` its
+/// force-weighted mean creepages `[ξ, η, φ]`. Σ force = Σ stored forces (> 0).
+///
+/// 1. Every detected patch belongs to the loaded stored contact nearest in `y_wheel`.
+/// 2. A stored contact shares its force among its patches in proportion to their Winkler
+///    loads (the current geometry decides how the load splits), with its own creepages.
+/// 3. A stored contact that owns no patch (e.g. a stored flange contact on a profile where
+///    detection now finds only the tread) gives its force to the patch nearest to it.
+pub fn match_contacts(
+    stored: &[ContactRecord],
+    detected: &[ContactPoint],
+    force: &mut [f64; MAX_CONTACTS],
+    creep: &mut [[f64; 3]; MAX_CONTACTS],
+) {
+    *force = [0.0; MAX_CONTACTS];
+    *creep = [[0.0; 3]; MAX_CONTACTS];
+    let loaded = |c: &&ContactRecord| c.normal_force > 0.0;
+    // owner of every patch (index into `stored`)
+    let mut owner = [usize::MAX; MAX_CONTACTS];
+    for (o, p) in owner.iter_mut().zip(detected.iter()) {
+        let mut best_d = f64::INFINITY;
+        for (i, c) in stored.iter().enumerate().filter(|(_, c)| loaded(c)) {
+            let d = math::abs(c.y_wheel - p.y_wheel);
+            if d < best_d {
+                best_d = d;
+                *o = i;
+            }
+        }
+    }
+    for (i, c) in stored.iter().enumerate().filter(|(_, c)| loaded(c)) {
+        let share: f64 = detected
+            .iter()
+            .zip(owner.iter())
+            .filter(|(_, &o)| o == i)
+            .map(|(p, _)| p.load.max(0.0))
+            .sum();
+        let mut add = |j: usize, n: f64| {
+            if let (Some(f), Some(cr)) = (force.get_mut(j), creep.get_mut(j)) {
+                *f += n;
+                for (a, v) in cr.iter_mut().zip(c.creepage.iter()) {
+                    *a += n * v;
+                }
+            }
+        };
+        if share > 0.0 {
+            for (j, (p, &o)) in detected.iter().zip(owner.iter()).enumerate() {
+                if o == i {
+                    add(j, c.normal_force * p.load.max(0.0) / share);
+                }
+            }
+        } else if let Some(j) = nearest(detected.iter().map(|p| p.y_wheel), c.y_wheel) {
+            add(j, c.normal_force);
+        }
+    }
+    for (f, cr) in force.iter().zip(creep.iter_mut()) {
+        if *f > 0.0 {
+            for v in cr.iter_mut() {
+                *v /= *f;
+            }
+        }
+    }
+}
+
+/// Relative lateral curvature `B` of a detected patch for Hertz: the curvature of the quadratic
+/// gap `B t²` that a Winkler layer interpenetrated by the patch's `d_max` (normal) would open
+/// over the patch's width `w` (along the surface), `B = 4 d_max / w²` (from `w = 2√(d_max/B)`);
+/// the local `½(κ_w − κ_r)` at the patch point if the patch has no width.
+///
+/// On a quadratic gap this is the local `B` (the Winkler calibration reproduces the Hertz
+/// approach, docs/contact.md). On real profiles the point curvature at the centroid is a poor
+/// measure of the gap over the patch: on the near-conformal new S1002/UIC60 1:40 tread it is
+/// ≈ 0 (the near-conformal bound then gives a 1 : 18 ellipse with a 30–40 mm lateral semi-axis
+/// for a 20 mm wide contact region), and on a worn, smoothed profile it fluctuates (measured:
+/// `½(κ_w − κ_r) = 22 1/m` on a 6.4 mm wide patch, `p0 = 2.9 GPa`, seizure-regime wear).
+pub fn lateral_curvature(p: &ContactPoint) -> f64 {
     let local = 0.5 * (p.curv_wheel - p.curv_rail);
     // width along the surface (in the contact plane) and normal interpenetration
     let w = p.width;
     if w > 0.0 && p.penetration > 0.0 && w.is_finite() && p.penetration.is_finite() {
-        local.max(4.0 * p.penetration / (w * w))
+        4.0 * p.penetration / (w * w)
     } else {
         local
     }
@@ -870,29 +958,9 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
                     work.undetected += 1;
                     continue;
                 }
-                // Matching: each stored contact to the nearest detected patch in y_wheel.
-                let mut force = [0.0f64; crate::contact::MAX_CONTACTS];
-                let mut creep = [[0.0f64; 3]; crate::contact::MAX_CONTACTS];
-                for c in r.contacts() {
-                    if c.normal_force <= 0.0 {
-                        continue;
-                    }
-                    let mut best = 0usize;
-                    let mut best_d = f64::INFINITY;
-                    for (i, p) in detected.iter().enumerate() {
-                        let dist = math::abs(p.y_wheel - c.y_wheel);
-                        if dist < best_d {
-                            best_d = dist;
-                            best = i;
-                        }
-                    }
-                    if let (Some(f), Some(cr)) = (force.get_mut(best), creep.get_mut(best)) {
-                        *f += c.normal_force;
-                        for (a, v) in cr.iter_mut().zip(c.creepage.iter()) {
-                            *a += c.normal_force * v;
-                        }
-                    }
-                }
+                let mut force = [0.0f64; MAX_CONTACTS];
+                let mut creep = [[0.0f64; 3]; MAX_CONTACTS];
+                match_contacts(r.contacts(), detected, &mut force, &mut creep);
                 let map = params.map(
                     key.lubrication
                         .get(lub_side(side))
@@ -911,7 +979,7 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
                     if f <= 0.0 {
                         continue;
                     }
-                    let (xi, et, ph) = (cr[0] / f, cr[1] / f, cr[2] / f);
+                    let (xi, et, ph) = (cr[0], cr[1], cr[2]);
                     let a_long = math::cos(p.angle) / (2.0 * p.rolling_radius);
                     let b_lat = lateral_curvature(p);
                     let hz = hertz::solve(
@@ -1654,6 +1722,111 @@ mod tests {
                     .all(|(a, b)| a.to_bits() == b.to_bits());
             assert!(same && profiles[0].len() == old.len());
         });
+    }
+
+    /// Repeated steps on the worn profile: detection keeps working on the updated (uniform)
+    /// profile, the wear accumulates and the profile stays valid.
+    #[test]
+    fn repeated_steps_accumulate() {
+        big(|| {
+            let s = setup();
+            let recs = tread_curve_records(&s);
+            let curves = [SliceSamples {
+                info: info(1.0, Lubrication::Dry),
+                wheels: 2,
+                records: &recs,
+            }];
+            let params = WearStepParams::default();
+            let mut w = work();
+            let old = (*s.wheel).clone();
+            let mut profiles = [old.clone()];
+            let mut total = 0.0;
+            let mut prev_max = 0.0;
+            let mut area_sum = 0.0;
+            for step in 0..4 {
+                let rep =
+                    wear_step(&mut profiles, &[0, 0], &curves, &s.rig(), &params, &mut w).unwrap();
+                total += rep.distance;
+                let p = &profiles[0];
+                assert_eq!(p.len(), old.len());
+                let dmax = p
+                    .z()
+                    .iter()
+                    .zip(old.z())
+                    .fold(0.0f64, |m, (a, b)| m.max(a - b));
+                // the contact moves as the profile wears, so depths do not simply add up, but
+                // the removed area does: ∫ (z − z_old) dy = Σ worn_area (2 %)
+                assert!(dmax > prev_max && dmax <= (step + 1) as f64 * params.depth_limit * 1.01);
+                prev_max = dmax;
+                area_sum += rep.worn_area[0];
+                let ys = p.y();
+                let mut area = 0.0;
+                for i in 1..ys.len() {
+                    let d0 = p.z()[i - 1] - old.z()[i - 1];
+                    let d1 = p.z()[i] - old.z()[i];
+                    area += 0.5 * (d0 + d1) * (ys[i] - ys[i - 1]);
+                }
+                assert!((area / area_sum - 1.0).abs() < 0.02, "{area} {area_sum}");
+                std::println!(
+                    "step {step}: L = {:.1} km, total {:.1} km, max dz {:.4} mm, area {area:e} vs {area_sum:e}",
+                    rep.distance / 1e3,
+                    total / 1e3,
+                    dmax * 1e3,
+                );
+            }
+        });
+    }
+
+    #[test]
+    fn matching_shares_by_winkler_load_and_conserves_force() {
+        let pt = |y: f64, load: f64| ContactPoint {
+            y_wheel: y,
+            y_rail: 0.0,
+            angle: 0.03,
+            rolling_radius: 0.46,
+            curv_wheel: 0.0,
+            curv_rail: -3.0,
+            penetration: 1e-4,
+            load,
+            width: 0.01,
+        };
+        let st = |y: f64, n: f64, c: [f64; 3]| ContactRecord {
+            normal_force: n,
+            creepage: c,
+            y_wheel: y,
+            angle: 0.03,
+        };
+        let (mut f, mut c) = ([0.0; MAX_CONTACTS], [[0.0; 3]; MAX_CONTACTS]);
+        // one stored contact, two detected patches: split 3 : 1 by the Winkler loads
+        match_contacts(
+            &[st(0.0, 10e3, [1.0, 2.0, 3.0])],
+            &[pt(-0.004, 3000.0), pt(0.002, 1000.0)],
+            &mut f,
+            &mut c,
+        );
+        assert_eq!(&f[..2], &[7500.0, 2500.0]);
+        assert_eq!((c[0], c[1]), ([1.0, 2.0, 3.0], [1.0, 2.0, 3.0]));
+        // stored tread + flange, only a tread patch detected: both go to it, weighted creepage
+        let stored = [
+            st(0.0, 8e3, [1.0, 0.0, 0.0]),
+            st(-0.040, 4e3, [4.0, 3.0, 0.0]),
+        ];
+        match_contacts(&stored, &[pt(0.001, 5e3)], &mut f, &mut c);
+        assert_eq!(f[0], 12e3);
+        assert!((c[0][0] - 2.0).abs() < 1e-15 && (c[0][1] - 1.0).abs() < 1e-15);
+        // tread + flange stored and detected: one to one
+        match_contacts(&stored, &[pt(-0.041, 6e3), pt(0.002, 6e3)], &mut f, &mut c);
+        assert_eq!(&f[..2], &[4e3, 8e3]);
+        assert_eq!((c[0], c[1]), ([4.0, 3.0, 0.0], [1.0, 0.0, 0.0]));
+        // an unloaded stored contact is ignored
+        match_contacts(
+            &[st(-0.041, 0.0, [9.0; 3]), st(0.0, 1e3, [1.0; 3])],
+            &[pt(-0.040, 1.0), pt(0.0, 1.0)],
+            &mut f,
+            &mut c,
+        );
+        assert_eq!(&f[..2], &[500.0, 500.0]);
+        assert_eq!(c[0], [1.0; 3]);
     }
 
     /// Symmetric network: each wheel's rate becomes the mean of its wheelset's two wheels.
