@@ -1169,8 +1169,9 @@ pub fn apply_step<const N: usize, const M: usize>(
         patches: work.patches,
         undetected: work.undetected,
         lifted: work.lifted,
+        // (rounding can leave a −1e-14 "outside" volume when everything was placed)
         outside_fraction: if total > 0.0 {
-            work.volume_outside / total
+            (work.volume_outside / total).max(0.0)
         } else {
             0.0
         },
