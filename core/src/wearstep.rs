@@ -830,6 +830,9 @@ fn record_load(r: &WheelRecord) -> Option<f64> {
 /// Accumulate the wear of one type curve with network weight `weight` (a share or a running
 /// distance; weights are normalised by their sum in [`apply_step`]). `curve_index` labels
 /// errors. Profiles are only read.
+///
+/// On error the workspace holds a partial accumulation: [`WearWork::clear`] it before reuse
+/// ([`wear_step`] does).
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
     profiles: &[Profile<N>],
