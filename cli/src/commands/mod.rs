@@ -7,6 +7,7 @@ pub mod conicity;
 pub mod contact;
 pub mod geometry;
 pub mod profile;
+pub mod run;
 pub mod simulate;
 pub mod table;
 
@@ -42,6 +43,8 @@ pub enum Command {
     Contact(Box<contact::ContactArgs>),
     /// Built-in vehicle–track simulation of the coach over one type curve (MBS output CSV).
     Simulate(Box<simulate::SimulateArgs>),
+    /// The wear loop over a simulation set (classic or fast method, strategies).
+    Run(Box<run::RunArgs>),
     /// Compare two wear runs (profiles, Sd/qR/conicity at matching distances, MBS runs, runtime).
     Compare(compare::CompareArgs),
     /// Look-up table of the fast wear method: info, verify, build from MBS output.
@@ -75,6 +78,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Conicity(a) => conicity::run(&a),
         Command::Contact(a) => contact::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Run(a) => run::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Table(c) => table::run(c),
     }

@@ -4,4 +4,5 @@
 pub mod compare;
 pub mod metrics;
 pub mod output;
+pub mod run;
 pub mod strategy;

@@ -1,0 +1,67 @@
+//! `wearcore-cli run SIMSET [--strategy S] [--distance 200000km] --out DIR`: the wear loop
+//! (docs/cli.md, docs/results.md).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::wearloop::run::{self, parse_distance, RunOptions};
+use crate::wearloop::strategy::Strategy;
+
+/// Arguments of `run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Simulation set (TOML), e.g. fixtures/simsets/thesis.toml.
+    pub simset: PathBuf,
+    /// When to run the MBS: classic (every step), first, every:N, depth:D (mm of wear at the most
+    /// worn point), adaptive[:DR_MM[,CONICITY]] (when the contact geometry has drifted).
+    #[arg(long, value_name = "S", default_value = "adaptive")]
+    pub strategy: String,
+    /// Target running distance (e.g. 200000km; a bare number is km); default: the set's
+    /// `target_distance_km`.
+    #[arg(long, value_name = "DIST")]
+    pub distance: Option<String>,
+    /// Stop after N wear steps even if the distance is not reached.
+    #[arg(long, value_name = "N")]
+    pub max_steps: Option<u32>,
+    /// Start from this look-up table (written by `table build` or an earlier run) instead of
+    /// running the MBS at step 1.
+    #[arg(long, value_name = "FILE")]
+    pub table: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Output directory (profiles, wear, summary.csv/json, plots, table.lut).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// Runs `run`.
+pub fn run(a: &RunArgs) -> Result<()> {
+    let strategy: Strategy = a.strategy.parse().context("--strategy")?;
+    let distance = a
+        .distance
+        .as_deref()
+        .map(parse_distance)
+        .transpose()
+        .context("--distance")?;
+    let opts = RunOptions {
+        strategy,
+        distance,
+        out: a.out.clone(),
+        progress: !a.quiet,
+        max_steps: a.max_steps,
+        table: a.table.clone(),
+    };
+    let info = run::run(&a.simset, &opts)?;
+    eprintln!(
+        "{}: {} steps, {:.0} km, {} MBS runs, {:.1} s → {}",
+        info.strategy,
+        info.steps,
+        info.distance_km,
+        info.mbs_runs,
+        info.seconds,
+        a.out.display()
+    );
+    Ok(())
+}

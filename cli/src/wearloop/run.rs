@@ -1,0 +1,427 @@
+//! `wearcore-cli run`: the wear loop of method.md as a whole (docs/results.md).
+//!
+//! Per wear step:
+//! 1. if the strategy asks for it (always at step 1), run the MBS of every case of the
+//!    simulation set with the *current* profile (in parallel over the cases), keep the samples
+//!    of the circular curve (every wheelset between the end of the run-in transition and the
+//!    start of the run-off one; the whole record if none is inside, e.g. an external MBS that
+//!    reports no track coordinate) and store them in a look-up table (`DIR/table.lut`, f32
+//!    values, rails as mounted);
+//! 2. the wear step of the core (`wearcore::wearstep::wear_step`) on the table's samples: contact
+//!    re-detection on the current profile, Hertz, FASTSIM, wear map, weighting, scaling to the
+//!    depth/distance limits, smoothing, profile update. The classic method and the simplified steps
+//!    share this path; a complete step only refreshes the table first;
+//! 3. measures (Sd, Sh, qR, conicity), outputs of the step (profile, wear, summary rows — written at
+//!    every step, so an interrupted run keeps what it did).
+//!
+//! One profile is worn for all wheels (the mean wear of the wheels; with `symmetric = true` the two
+//! wheels of a wheelset are averaged first), as the built-in MBS runs one profile on all wheelsets.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context, Result};
+use wearcore::contact::{DetectionParams, MountedRail};
+use wearcore::lut::{Quantisation, Table};
+use wearcore::mbs::{CurveInfo, WheelRecord};
+use wearcore::wearstep::{self, Rig, WearStepParams, WearWork};
+use wearcore::wheelset::{TrackGeometry, WheelsetGeometry};
+
+use super::metrics::{self, Metrics, Track};
+use super::output::{self, RunInfo, StepSummary};
+use super::strategy::{SinceMbs, Strategy, DRIFT_RANGE};
+use crate::mbs::{self, Rail};
+use crate::setup::{self, CliProfile, CliRail, CAPACITY, GAUGE_DEPTH};
+use crate::sim::track::TrackLayout;
+use crate::sim::vehicle::{SampleRecord, VehicleParams};
+use crate::simset::{Case, SimSet};
+
+/// Bins of the wear grid: −70 mm (the flange back) … +60.1 mm every 0.1 mm.
+pub const WEAR_BINS: usize = 1301;
+/// Left edge of the wear grid \[m\].
+pub const WEAR_Y0: f64 = -0.070;
+/// Bin width of the wear grid \[m\].
+pub const WEAR_DY: f64 = 0.1e-3;
+/// Wheels of the coach.
+pub const WHEELS: usize = 8;
+
+/// Options of [`run`].
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// When to run the MBS.
+    pub strategy: Strategy,
+    /// Target running distance \[m\] (default: the set's `target_distance_km`).
+    pub distance: Option<f64>,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Show a progress bar on stderr (if it is a terminal).
+    pub progress: bool,
+    /// Stop after this many steps even if the distance is not reached.
+    pub max_steps: Option<u32>,
+    /// Start from this look-up table instead of running the MBS at step 1 (its keys must be the
+    /// set's cases).
+    pub table: Option<PathBuf>,
+}
+
+/// The fixed parts of a run.
+struct Context_<'a> {
+    set: &'a SimSet,
+    cases: Vec<Case>,
+    rails: Vec<Rail>,
+    spacing: f64,
+    wheelset: WheelsetGeometry,
+    track: TrackGeometry,
+    params: WearStepParams,
+}
+
+/// Keeps the samples with every wheelset on the circular curve (see the module docs).
+pub fn circle_window(records: &[SampleRecord], case: &Case) -> Result<Vec<SampleRecord>> {
+    let layout = TrackLayout::new(&case.curve)?;
+    let [_, s2, s3, _] = layout.boundaries();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < records.len() {
+        let (d, t) = (records[i].distance, records[i].time);
+        let mut j = i;
+        while j < records.len() && records[j].distance == d && records[j].time == t {
+            j += 1;
+        }
+        let group = &records[i..j];
+        if group.iter().all(|r| r.s >= s2 && r.s <= s3) {
+            out.extend_from_slice(group);
+        }
+        i = j;
+    }
+    if out.is_empty() {
+        return Ok(records.to_vec());
+    }
+    Ok(out)
+}
+
+impl Context_<'_> {
+    /// Runs the MBS of every case with `wheel` and builds the look-up table.
+    fn mbs_table(&self, wheel: &CliProfile, progress: bool) -> Result<Vec<u8>> {
+        let all = mbs::run_all(self.set, &self.cases, wheel, &self.rails, progress)?;
+        let mut curves: Vec<(CurveInfo, Vec<WheelRecord>)> = Vec::with_capacity(all.len());
+        for (case, records) in self.cases.iter().zip(&all) {
+            let window = circle_window(records, case)
+                .with_context(|| format!("type curve '{}'", case.name))?;
+            let recs = mbs::to_wheel_records(&window, WHEELS)
+                .with_context(|| format!("type curve '{}'", case.name))?;
+            if recs.is_empty() {
+                bail!("type curve '{}': the MBS gave no samples", case.name);
+            }
+            curves.push((mbs::curve_info(case, self.spacing), recs));
+        }
+        let rails: Vec<&CliProfile> = self.rails.iter().map(|r| r.mounted.profile()).collect();
+        crate::table::build_table(
+            &rails,
+            self.wheelset,
+            self.track,
+            &curves,
+            WHEELS,
+            Quantisation::F32,
+        )
+    }
+}
+
+/// Rails of a table, mounted as stored (the CLI stores mounted rails with inclination 0).
+fn table_rails(t: &Table<'_>) -> Result<Vec<CliRail>> {
+    (0..t.rails())
+        .map(|i| {
+            let p: Box<CliProfile> = Box::new(
+                t.rail::<CAPACITY>(i)
+                    .map_err(|e| anyhow!("look-up table rail {i}: {e}"))?,
+            );
+            let tr = t.track();
+            MountedRail::new(&p, tr.rail_inclination, tr.gauge_depth)
+                .map_err(|e| anyhow!("look-up table rail {i}: {e}"))
+        })
+        .collect()
+}
+
+fn points_mm(p: &CliProfile) -> Vec<[f64; 2]> {
+    p.points().map(|(y, z)| [y * 1e3, z * 1e3]).collect()
+}
+
+/// A summary row with the measures `m` filled in (SI → mm) and the step fields zero.
+fn summary_row(step: u32, distance: f64, m: &Metrics) -> StepSummary {
+    StepSummary {
+        step,
+        distance_km: distance * 1e-3,
+        max_wear_mm: 0.0,
+        worn_area_mm2: 0.0,
+        sd_mm: m.sd * 1e3,
+        sh_mm: m.sh * 1e3,
+        qr_mm: m.qr * 1e3,
+        conicity: m.conicity,
+        mbs_run: false,
+        seconds: 0.0,
+        step_km: 0.0,
+        limited_by_distance: false,
+    }
+}
+
+/// Parses a distance `200000km`, `200000 km`, `5e5m` or a bare number (km) into metres.
+pub fn parse_distance(s: &str) -> Result<f64> {
+    let t = s.trim();
+    let (num, scale) = if let Some(v) = t.strip_suffix("km") {
+        (v, 1e3)
+    } else if let Some(v) = t.strip_suffix('m') {
+        (v, 1.0)
+    } else {
+        (t, 1e3)
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("distance {s:?}: expected a number with km or m (e.g. 200000km)"))?;
+    if !(v.is_finite() && v > 0.0) {
+        bail!("distance {s:?}: must be > 0");
+    }
+    Ok(v * scale)
+}
+
+/// Runs the wear loop of `set_path` and writes the outputs to `opts.out`.
+pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
+    let started = Instant::now();
+    let set = SimSet::read(set_path)?;
+    let target = opts.distance.unwrap_or(set.target_distance);
+    let vehicle = VehicleParams::read(&set.vehicle)?;
+    let r0 = vehicle.geometry.nominal_radius;
+    // rails are mounted by the set (each with its own inclination): the table and the wear step
+    // see them mounted, so the geometry's inclination is 0
+    let (wheelset, track) = setup::wheelset_track(
+        set.track.gauge * 1e3,
+        set.track.flange_back * 1e3,
+        r0 * 1e3,
+        0.0,
+    )?;
+    let material = set.material.material();
+    let params = WearStepParams {
+        depth_limit: set.step.max_depth,
+        distance_limit: set.step.max_distance,
+        wear_smoothing: set.smoothing.wear,
+        profile_smoothing: set.smoothing.profile,
+        material,
+        hardness: set.material.hardness,
+        wear_maps: set.wear.maps,
+        detection: DetectionParams {
+            material,
+            ..DetectionParams::default()
+        },
+        symmetric: set.symmetric,
+        profile_step: setup::WHEEL_RESAMPLE_STEP,
+    };
+    let ctx = Context_ {
+        set: &set,
+        cases: set.cases(),
+        rails: mbs::load_rails(&set)?,
+        spacing: mbs::sample_spacing(&set)?,
+        wheelset,
+        track,
+        params,
+    };
+    if ctx.rails.is_empty() {
+        bail!("{}: no rail profile", set_path.display());
+    }
+    let initial = mbs::load_wheel(&set)?;
+    let mut profile = initial.clone();
+    let first_rail: &CliRail = &ctx.rails[0].mounted;
+    let track0 = Track {
+        rail: first_rail,
+        wheelset,
+        track: TrackGeometry {
+            gauge_depth: GAUGE_DEPTH,
+            ..track
+        },
+    };
+    let out = &opts.out;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+
+    // step 0: the initial profile
+    let m0 = metrics::metrics(&profile, &track0).context("measures of the initial profile")?;
+    let mut rows = vec![summary_row(0, 0.0, &m0)];
+    let comment = format!("wearcore run of {}: step 0 (initial)", set_path.display());
+    output::write_profile(out, 0, &points_mm(&profile), &comment)?;
+    let mut all_profiles = vec![points_mm(&profile)];
+    let mut all_wear: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+
+    let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> = Box::new(
+        WearWork::new(WEAR_Y0, WEAR_DY).map_err(|e| anyhow!("wear grid: {e}"))?,
+    );
+    let y_mm: Vec<f64> = (0..WEAR_BINS).map(|k| work.bin_centre(k) * 1e3).collect();
+    let mut accumulated = vec![0.0f64; WEAR_BINS];
+    let mut at_mbs = accumulated.clone();
+
+    let mut table_bytes: Option<Vec<u8>> = match &opts.table {
+        Some(p) => Some(std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?),
+        None => None,
+    };
+    let mut table_metrics = m0.clone();
+    let mut since = SinceMbs::default();
+    let mut distance = 0.0f64;
+    let mut mbs_runs = 0u32;
+    let mut step = 0u32;
+    let bar = progress_bar(opts.progress, target)?;
+    let wheel_map = [0usize; WHEELS];
+    let mut rails_cache: Option<Vec<CliRail>> = None;
+
+    while distance < target * (1.0 - 1e-12) {
+        if opts.max_steps.is_some_and(|n| step >= n) {
+            break;
+        }
+        step += 1;
+        let t0 = Instant::now();
+        strategy_drift(opts.strategy, &mut since, &profile, &table_metrics, &track0);
+        let run_mbs = match (step, &table_bytes) {
+            (_, None) => true,
+            // a table given with --table replaces the first MBS run
+            (1, Some(_)) => false,
+            _ => opts.strategy.needs_mbs(step, &since),
+        };
+        if run_mbs {
+            bar.set_message(format!("step {step}: MBS"));
+            let bytes = ctx
+                .mbs_table(&profile, opts.progress)
+                .with_context(|| format!("step {step}: MBS"))?;
+            let lut = out.join("table.lut");
+            std::fs::write(&lut, &bytes).with_context(|| format!("{}: cannot write", lut.display()))?;
+            table_bytes = Some(bytes);
+            rails_cache = None;
+            mbs_runs += 1;
+            since = SinceMbs::default();
+            at_mbs.clone_from(&accumulated);
+            table_metrics = metrics::metrics(&profile, &track0)
+                .with_context(|| format!("step {step}: measures"))?;
+        }
+        let bytes = table_bytes
+            .as_deref()
+            .ok_or_else(|| anyhow!("no look-up table"))?;
+        let table = Table::parse(bytes).map_err(|e| anyhow!("look-up table: {e}"))?;
+        if rails_cache.is_none() {
+            rails_cache = Some(table_rails(&table)?);
+        }
+        let rails = rails_cache.as_deref().unwrap_or(&[]);
+        let views: Vec<_> = (0..table.curves()).filter_map(|i| table.curve(i)).collect();
+        let rig = Rig {
+            rails,
+            wheelset: table.wheelset(),
+            track: table.track(),
+        };
+        let step_params = WearStepParams {
+            distance_limit: ctx.params.distance_limit.min(target - distance),
+            ..ctx.params
+        };
+        let report = wearstep::wear_step(
+            std::slice::from_mut(&mut *profile),
+            &wheel_map,
+            &views,
+            &rig,
+            &step_params,
+            &mut work,
+        )
+        .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
+        distance += report.distance;
+        let step_wear = work
+            .distribution(0)
+            .ok_or_else(|| anyhow!("step {step}: no wear distribution"))?;
+        for (a, d) in accumulated.iter_mut().zip(step_wear.iter()) {
+            *a += d;
+        }
+        since.steps += 1;
+        since.max_depth = accumulated
+            .iter()
+            .zip(&at_mbs)
+            .map(|(a, b)| a - b)
+            .fold(0.0, f64::max);
+        let m = metrics::metrics(&profile, &track0)
+            .with_context(|| format!("step {step}: measures of the worn profile"))?;
+        let area = metrics::worn_area(&initial, &profile);
+        let max_wear = accumulated.iter().copied().fold(0.0, f64::max);
+        let seconds = t0.elapsed().as_secs_f64();
+        rows.push(StepSummary {
+            max_wear_mm: max_wear * 1e3,
+            worn_area_mm2: area * 1e6,
+            mbs_run: run_mbs,
+            seconds,
+            step_km: report.distance * 1e-3,
+            limited_by_distance: report.limited_by_distance,
+            ..summary_row(step, distance, &m)
+        });
+        let comment = format!(
+            "wearcore run of {}: step {step}, {:.1} km, strategy {}",
+            set_path.display(),
+            distance * 1e-3,
+            opts.strategy
+        );
+        let pts = points_mm(&profile);
+        output::write_profile(out, step, &pts, &comment)?;
+        let step_mm: Vec<f64> = step_wear.iter().map(|d| d * 1e3).collect();
+        let acc_mm: Vec<f64> = accumulated.iter().map(|d| d * 1e3).collect();
+        output::write_wear(out, step, &y_mm, &step_mm, &acc_mm)?;
+        output::write_summary(out, &rows)?;
+        all_profiles.push(pts);
+        all_wear.push((y_mm.clone(), acc_mm));
+        if report.undetected > 0 {
+            eprintln!(
+                "warning: step {step}: {} sample wheel(s) without a detected contact",
+                report.undetected
+            );
+        }
+        bar.set_position((distance * 1e-3).round() as u64);
+        bar.set_message(format!("step {step}, {mbs_runs} MBS runs"));
+    }
+    bar.finish_and_clear();
+    let info = RunInfo {
+        version: env!("CARGO_PKG_VERSION").into(),
+        simset: set_path.display().to_string(),
+        strategy: opts.strategy.to_string(),
+        target_km: target * 1e-3,
+        steps: step,
+        mbs_runs,
+        seconds: started.elapsed().as_secs_f64(),
+        distance_km: distance * 1e-3,
+    };
+    output::write_summary(out, &rows)?;
+    output::write_run_info(out, &info)?;
+    let title = format!("{} ({})", set.name, opts.strategy);
+    output::write_plots(out, &title, &rows, &all_profiles, &all_wear)?;
+    Ok(info)
+}
+
+/// Updates the geometry-drift measures of `since` for the adaptive strategy (no-op otherwise).
+fn strategy_drift(
+    strategy: Strategy,
+    since: &mut SinceMbs,
+    profile: &CliProfile,
+    table: &Metrics,
+    track: &Track<'_>,
+) {
+    if !strategy.uses_drift() {
+        return;
+    }
+    let dr = metrics::delta_r(profile, track).unwrap_or_default();
+    since.dr_drift = metrics::dr_drift(&dr, &table.delta_r, DRIFT_RANGE);
+    since.conicity_drift = match (metrics::conicity_of(&dr), table.conicity) {
+        (Some(a), Some(b)) => (a - b).abs(),
+        _ => f64::INFINITY,
+    };
+}
+
+fn progress_bar(show: bool, target: f64) -> Result<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    let bar = if show && std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new((target * 1e-3).round() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} km {msg}",
+        )
+        .map_err(|e| anyhow!("progress bar: {e}"))?
+        .progress_chars("=> "),
+    );
+    Ok(bar)
+}
