@@ -3,6 +3,8 @@
 
 pub mod commands;
 pub mod formats;
+pub mod mbs;
 pub mod plot;
 pub mod setup;
 pub mod sim;
+pub mod simset;

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use wearcore::hertz::Material;
 
 use super::geometry::Setup;
@@ -17,35 +17,43 @@ use crate::sim::vehicle::{simulate, write_csv, SimOptions, SimTables, VehiclePar
 /// Arguments of `simulate`.
 #[derive(Debug, clap::Args)]
 pub struct SimulateArgs {
+    /// Simulation set (TOML, docs/simsets.md): run every case of the set in parallel and write
+    /// `OUT/<case>.csv` and `OUT/index.json`/`index.csv` (`--out DIR` required).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["vehicle", "wheel", "rail", "curve", "length", "irregularity", "seed", "step_ms", "sample"])]
+    pub simset: Option<PathBuf>,
+    /// Do not show the progress bar of `--simset` (it is also hidden when stderr is not a
+    /// terminal).
+    #[arg(long, requires = "simset")]
+    pub no_progress: bool,
     /// Vehicle parameter file (TOML), e.g. fixtures/vehicles/coach.toml.
-    #[arg(long, value_name = "FILE")]
-    pub vehicle: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "simset")]
+    pub vehicle: Option<PathBuf>,
     /// Wheel profile (all wheels).
-    #[arg(long, value_name = "FILE")]
-    pub wheel: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "simset")]
+    pub wheel: Option<PathBuf>,
     /// Rail profile (both rails).
-    #[arg(long, value_name = "FILE")]
-    pub rail: PathBuf,
+    #[arg(long, value_name = "FILE", required_unless_present = "simset")]
+    pub rail: Option<PathBuf>,
     /// Type curve: `radius=R|straight,speed=KMH[,cant=MM][,transition=M][,entry=M][,exit=M]`.
-    #[arg(long, value_name = "SPEC")]
-    pub curve: String,
+    #[arg(long, value_name = "SPEC", required_unless_present = "simset")]
+    pub curve: Option<String>,
     /// Length of the circular curve (or of the straight section) [m]; overrides `length=`.
     #[arg(long, value_name = "M")]
     pub length: Option<f64>,
     /// Track irregularity: `none`, `low`, `high` (ERRI B176, seeded) or a measured FILE
     /// (distance m, lateral mm, vertical mm).
-    #[arg(long, value_name = "LEVEL|FILE", default_value = "none")]
-    pub irregularity: String,
-    /// Seed of the random-phase irregularity realisation.
-    #[arg(long, value_name = "N", default_value_t = 1)]
-    pub seed: u64,
-    /// Integration step [ms] (classical RK4).
-    #[arg(long, value_name = "MS", default_value_t = crate::sim::vehicle::DEFAULT_STEP * 1e3)]
-    pub step_ms: f64,
+    #[arg(long, value_name = "LEVEL|FILE")]
+    pub irregularity: Option<String>,
+    /// Seed of the random-phase irregularity realisation (default 1).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Integration step [ms] (classical RK4; default 0.2).
+    #[arg(long, value_name = "MS")]
+    pub step_ms: Option<f64>,
     /// Running distance between output samples [m] (default one wheel revolution 2π r0).
     #[arg(long, value_name = "M")]
     pub sample: Option<f64>,
-    /// Output CSV (default stdout).
+    /// Output CSV (default stdout); with `--simset` the output directory.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Wheelset/track options.
@@ -55,8 +63,25 @@ pub struct SimulateArgs {
 
 /// Runs `simulate`.
 pub fn run(a: &SimulateArgs) -> Result<()> {
-    let params = VehicleParams::read(&a.vehicle)?;
-    let mut curve = TypeCurve::parse(&a.curve).context("--curve")?;
+    if let Some(set) = &a.simset {
+        let Some(out) = &a.out else {
+            bail!("--simset needs --out DIR (the directory of the per-case CSV files)");
+        };
+        return run_simset(set, out, !a.no_progress);
+    }
+    let need = |v: Option<&std::path::Path>, what: &str| {
+        v.map(std::path::Path::to_path_buf)
+            .ok_or_else(|| anyhow!("{what} is required without --simset"))
+    };
+    let vehicle = need(a.vehicle.as_deref(), "--vehicle")?;
+    let wheel = need(a.wheel.as_deref(), "--wheel")?;
+    let rail = need(a.rail.as_deref(), "--rail")?;
+    let curve_spec = a
+        .curve
+        .as_deref()
+        .ok_or_else(|| anyhow!("--curve is required without --simset"))?;
+    let params = VehicleParams::read(&vehicle)?;
+    let mut curve = TypeCurve::parse(curve_spec).context("--curve")?;
     if let Some(l) = a.length {
         if !(l.is_finite() && l > 0.0) {
             bail!("--length must be a length > 0 m, got {l}");
@@ -65,7 +90,8 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     }
     curve.validate().context("--curve")?;
     let layout = TrackLayout::new(&curve).context("--curve")?;
-    let irregularity = match a.irregularity.as_str() {
+    let seed = a.seed.unwrap_or(1);
+    let irregularity = match a.irregularity.as_deref().unwrap_or("none") {
         "none" => None,
         level @ ("low" | "high") => {
             let level = if level == "low" {
@@ -78,7 +104,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
                     level,
                     layout.total_length(),
                     DEFAULT_SAMPLE_SPACING,
-                    a.seed,
+                    seed,
                     WavelengthBand::default(),
                 )
                 .context("--irregularity")?,
@@ -86,7 +112,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         }
         file => Some(Irregularity::read(std::path::Path::new(file)).context("--irregularity")?),
     };
-    let setup = Setup::load(&a.wheel, &a.rail, None, None, &a.track)?;
+    let setup = Setup::load(&wheel, &rail, None, None, &a.track)?;
     let geo = setup.geometry()?;
     let contact = ContactTable::build(&geo, &ContactTableParams::default())
         .context("contact geometry table")?;
@@ -97,7 +123,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         material: Material::default(),
     };
     let opts = SimOptions {
-        step: a.step_ms * 1e-3,
+        step: a.step_ms.unwrap_or(crate::sim::vehicle::DEFAULT_STEP * 1e3) * 1e-3,
         sample_spacing: a.sample,
         ..SimOptions::default()
     };
@@ -106,4 +132,132 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     write_csv(&mut buf, &records)?;
     let text = String::from_utf8(buf).context("CSV output")?;
     emit(a.out.as_deref(), &text)
+}
+
+/// One case in `index.json` / `index.csv` of `simulate --simset`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct IndexCase {
+    /// Case name (= file stem of its CSV).
+    pub name: String,
+    /// CSV file name in the output directory.
+    pub file: String,
+    /// Radius \[m\] (`null` on straight track).
+    pub radius_m: Option<f64>,
+    /// Speed \[km/h\].
+    pub speed_kmh: f64,
+    /// Cant \[mm\].
+    pub cant_mm: f64,
+    /// Length of the circular curve \[m\].
+    pub length_m: f64,
+    /// Index of the rail profile in the set.
+    pub rail: u16,
+    /// Rail profile name.
+    pub rail_name: String,
+    /// Friction coefficient.
+    pub friction: f64,
+    /// Lubrication `[left, right]` (left curve: `[low, high]` rail).
+    pub lubrication: [wearcore::wear::Lubrication; 2],
+    /// Network weight (Σ = 1).
+    pub weight: f64,
+    /// Look-up-table keys (SI).
+    pub key: wearcore::mbs::TypeCurveKey,
+    /// Number of samples.
+    pub samples: usize,
+    /// Number of CSV rows (contacts).
+    pub records: usize,
+}
+
+/// `index.json` of `simulate --simset`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Index {
+    /// Simulation set name.
+    pub simset: String,
+    /// Simulation set file.
+    pub path: String,
+    /// MBS (`builtin` or `external`).
+    pub mbs: String,
+    /// The cases in set order.
+    pub cases: Vec<IndexCase>,
+}
+
+/// Runs `simulate --simset FILE --out DIR`.
+pub fn run_simset(path: &std::path::Path, out: &std::path::Path, progress: bool) -> Result<()> {
+    use crate::simset::{MbsSpec, SimSet};
+    let set = SimSet::read(path)?;
+    let cases = set.cases();
+    let rails = crate::mbs::load_rails(&set)?;
+    let wheel = crate::mbs::load_wheel(&set)?;
+    let results = crate::mbs::run_all(&set, &cases, &wheel, &rails, progress)?;
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut index = Index {
+        simset: set.name.clone(),
+        path: path.display().to_string(),
+        mbs: match set.mbs {
+            MbsSpec::Builtin(_) => "builtin".into(),
+            MbsSpec::External(_) => "external".into(),
+        },
+        cases: Vec::new(),
+    };
+    for (case, records) in cases.iter().zip(&results) {
+        let file = format!("{}.csv", case.name);
+        let mut buf = Vec::new();
+        write_csv(&mut buf, records)?;
+        let p = out.join(&file);
+        std::fs::write(&p, &buf).with_context(|| format!("{}: cannot write", p.display()))?;
+        let samples = crate::mbs::to_wheel_records(records, crate::simset::WHEELS)
+            .with_context(|| format!("type curve '{}'", case.name))?
+            .len()
+            / crate::simset::WHEELS;
+        let c = &case.curve;
+        index.cases.push(IndexCase {
+            name: case.name.clone(),
+            file,
+            radius_m: c.radius,
+            speed_kmh: super::clean(c.speed * 3.6),
+            cant_mm: super::clean(c.cant * 1e3),
+            length_m: c.curve_length,
+            rail: case.key.rail,
+            rail_name: set.rails[case.rail()].name.clone(),
+            friction: case.key.friction,
+            lubrication: case.key.lubrication,
+            weight: case.weight,
+            key: case.key,
+            samples,
+            records: records.len(),
+        });
+    }
+    std::fs::write(out.join("index.json"), super::to_json(&index)?)
+        .with_context(|| format!("{}: cannot write index.json", out.display()))?;
+    let mut csv = String::from(
+        "name,file,radius_m,speed_kmh,cant_mm,length_m,rail,rail_name,friction,lubrication_left,lubrication_right,weight,samples,records\n",
+    );
+    for c in &index.cases {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{:?},{:?},{},{},{}\n",
+            c.name,
+            c.file,
+            c.radius_m
+                .map_or_else(|| "straight".into(), |r| r.to_string()),
+            c.speed_kmh,
+            c.cant_mm,
+            c.length_m,
+            c.rail,
+            c.rail_name,
+            c.friction,
+            c.lubrication[0],
+            c.lubrication[1],
+            c.weight,
+            c.samples,
+            c.records
+        ));
+    }
+    std::fs::write(out.join("index.csv"), csv)
+        .with_context(|| format!("{}: cannot write index.csv", out.display()))?;
+    eprintln!(
+        "simulate --simset: {} case(s) of '{}' written to {}",
+        index.cases.len(),
+        set.name,
+        out.display()
+    );
+    Ok(())
 }

@@ -1,0 +1,228 @@
+//! External MBS adapter (issue 4; docs/simsets.md, "External MBS").
+//!
+//! Per case wearcore creates a fresh work directory, writes the current wheel profile there
+//! (`wheel.prw` in the SIMPACK/Manchester convention or `wheel.txt` two-column mm, our profile
+//! frame), substitutes the placeholders in every argument of the command template (split once
+//! with shell-words rules; **no shell** is run, so a placeholder value never splits or expands),
+//! runs the command in the simulation set's directory with stdout/stderr captured to files,
+//! waits at most the timeout (then kills it) and reads `{out}` through the column mapping.
+//!
+//! Placeholders: `{wheel}` (profile path), `{rail}` (rail file of the case, absolute),
+//! `{inclination}` (rail inclination to apply, rad; 0 for a canted file), `{radius}` (m or
+//! `straight`), `{speed}` (km/h), `{cant}` (mm), `{friction}`, `{length}` (m of circular curve),
+//! `{curve}` (case name), `{out}` (the CSV wearcore reads), `{seed}`, `{irregularity}`
+//! (`none`/`low`/`high`/file path). The curve is a **left** curve (the high rail is the right
+//! one); for a tool that can only run right curves set `direction = "right"` in the mapping.
+//!
+//! A non-zero exit, a timeout, a missing or empty output file, or a CSV the mapping cannot read
+//! are errors naming the type curve (with the tail of the command's stderr). The work directory
+//! is removed after a successful run and kept (its path is in the error) after a failure.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use anyhow::{anyhow, bail, Context, Result};
+use wait_timeout::ChildExt;
+
+use super::Rail;
+use crate::formats::{self, ProfileKind};
+use crate::setup::CliProfile;
+use crate::sim::vehicle::{SampleRecord, VehicleParams};
+use crate::simset::{Case, ExternalMbs, IrregularitySpec, ProfileFormat, SimSet};
+
+/// The placeholders a command template may use.
+pub const PLACEHOLDERS: [&str; 12] = [
+    "wheel",
+    "rail",
+    "inclination",
+    "radius",
+    "speed",
+    "cant",
+    "friction",
+    "length",
+    "curve",
+    "out",
+    "seed",
+    "irregularity",
+];
+
+/// Checks that every `{…}` in the arguments is a known placeholder.
+pub fn check_placeholders(argv: &[String]) -> Result<()> {
+    for a in argv {
+        let mut rest = a.as_str();
+        while let Some(i) = rest.find('{') {
+            let after = &rest[i + 1..];
+            let Some(j) = after.find('}') else {
+                bail!("mbs.command: unclosed '{{' in argument '{a}'");
+            };
+            let name = &after[..j];
+            if !PLACEHOLDERS.contains(&name) {
+                bail!(
+                    "mbs.command: unknown placeholder {{{name}}} in argument '{a}' (known: {})",
+                    PLACEHOLDERS.map(|p| format!("{{{p}}}")).join(", ")
+                );
+            }
+            rest = &after[j + 1..];
+        }
+    }
+    Ok(())
+}
+
+/// Substitutes the placeholders of one argument.
+pub fn substitute(arg: &str, values: &[(&str, String)]) -> String {
+    let mut s = arg.to_string();
+    for (k, v) in values {
+        s = s.replace(&format!("{{{k}}}"), v);
+    }
+    s
+}
+
+static RUN_COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+fn absolute(p: &Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| {
+        std::env::current_dir()
+            .map(|d| d.join(p))
+            .unwrap_or_else(|_| p.to_path_buf())
+    })
+}
+
+fn tail(path: &Path, lines: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let v: Vec<&str> = text.lines().collect();
+    let start = v.len().saturating_sub(lines);
+    let t = v[start..].join("\n");
+    if t.trim().is_empty() {
+        "(stderr empty)".into()
+    } else {
+        format!("stderr tail:\n{t}")
+    }
+}
+
+/// Runs the external command for `case` with the wheel profile `wheel` and reads its output.
+pub fn run(
+    set: &SimSet,
+    x: &ExternalMbs,
+    case: &Case,
+    wheel: &CliProfile,
+    rail: &Rail,
+) -> Result<Vec<SampleRecord>> {
+    let params = VehicleParams::read(&set.vehicle)?;
+    let spacing = set
+        .sample_length
+        .unwrap_or(2.0 * std::f64::consts::PI * params.geometry.nominal_radius);
+    let n = RUN_COUNTER.fetch_add(1, Ordering::SeqCst);
+    let dir = std::env::temp_dir().join(format!(
+        "wearcore-mbs-{}-{n}-{}",
+        std::process::id(),
+        case.name
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let points: Vec<[f64; 2]> = wheel.points().map(|(y, z)| [y * 1e3, z * 1e3]).collect();
+    let comment = format!("wearcore wheel profile for type curve {}", case.name);
+    let wheel_path = match x.profile_format {
+        ProfileFormat::Prw => {
+            let p = dir.join("wheel.prw");
+            formats::write_simpack(&p, ProfileKind::Wheel, &points, &comment)?;
+            p
+        }
+        ProfileFormat::TwoColumn => {
+            let p = dir.join("wheel.txt");
+            formats::write_plain(&p, &points, &comment)?;
+            p
+        }
+    };
+    let out = dir.join("out.csv");
+    let c = &case.curve;
+    let values: Vec<(&str, String)> = vec![
+        ("wheel", wheel_path.display().to_string()),
+        ("rail", absolute(&rail.spec.path).display().to_string()),
+        ("inclination", format!("{}", rail.spec.inclination)),
+        (
+            "radius",
+            c.radius
+                .map_or_else(|| "straight".into(), |r| format!("{r}")),
+        ),
+        (
+            "speed",
+            format!("{}", crate::commands::clean(c.speed * 3.6)),
+        ),
+        ("cant", format!("{}", crate::commands::clean(c.cant * 1e3))),
+        ("friction", format!("{}", case.key.friction)),
+        ("length", format!("{}", c.curve_length)),
+        ("curve", case.name.clone()),
+        ("out", out.display().to_string()),
+        ("seed", case.seed.to_string()),
+        (
+            "irregularity",
+            match &case.irregularity {
+                IrregularitySpec::None => "none".into(),
+                IrregularitySpec::Low => "low".into(),
+                IrregularitySpec::High => "high".into(),
+                IrregularitySpec::File(p) => absolute(p).display().to_string(),
+            },
+        ),
+    ];
+    let argv: Vec<String> = x.argv.iter().map(|a| substitute(a, &values)).collect();
+    let shown = shell_words::join(&argv);
+    let kept = format!("(work directory kept: {})", dir.display());
+    let stdout = std::fs::File::create(dir.join("stdout.txt"))?;
+    let stderr_path = dir.join("stderr.txt");
+    let stderr = std::fs::File::create(&stderr_path)?;
+    let cwd = set
+        .path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let mut child = Command::new(&argv[0])
+        .args(&argv[1..])
+        .current_dir(&cwd)
+        .stdin(Stdio::null())
+        .stdout(stdout)
+        .stderr(stderr)
+        .spawn()
+        .map_err(|e| anyhow!("external MBS: cannot start `{shown}`: {e} {kept}"))?;
+    let status = match child
+        .wait_timeout(x.timeout)
+        .with_context(|| format!("external MBS: waiting for `{shown}`"))?
+    {
+        Some(s) => s,
+        None => {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!(
+                "external MBS: `{shown}` timed out after {} s and was killed; {} {kept}",
+                x.timeout.as_secs_f64(),
+                tail(&stderr_path, 20)
+            );
+        }
+    };
+    if !status.success() {
+        bail!(
+            "external MBS: `{shown}` failed ({status}); {} {kept}",
+            tail(&stderr_path, 20)
+        );
+    }
+    let meta = std::fs::metadata(&out).map_err(|_| {
+        anyhow!(
+            "external MBS: `{shown}` wrote no output file {}; {} {kept}",
+            out.display(),
+            tail(&stderr_path, 20)
+        )
+    })?;
+    if meta.len() == 0 {
+        bail!(
+            "external MBS: the output {} of `{shown}` is empty; {} {kept}",
+            out.display(),
+            tail(&stderr_path, 20)
+        );
+    }
+    let records = x
+        .mapping
+        .read_csv(&out, &case.name, c.speed, spacing)
+        .map_err(|e| anyhow!("{e:#} {kept}"))?;
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(records)
+}
