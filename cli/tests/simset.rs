@@ -608,3 +608,161 @@ fn simulate_simset_writes_cases_and_index() {
     assert!(!o.status.success());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn run_all_keeps_case_order_and_names_the_failing_case() {
+    let d = tmp("run-all");
+    let script = fake_mbs(
+        &d,
+        "[ \"$3\" = fail ] && { echo \"cannot run $3\" >&2; exit 2; }\n\
+         printf 'x,w,y,n,cx,cy,sp,pos,g,f\\n0,1L,0,1,0,0,0,0,0.03,%s\\n3,1R,0,2,0,0,0,0,0.03,%s\\n' \"$2\" \"$2\" > \"$1\"",
+    );
+    let mapping = "[mbs.mapping]\nlayout = \"long\"\n[mbs.mapping.columns]\ndistance_m = \"x\"\nwheel = \"w\"\n\
+                   eta_mm = \"y\"\nnormal_force_n = { column = \"n\", scale = 1000 }\nxi = \"cx\"\neta_creep = \"cy\"\n\
+                   phi_per_m = \"sp\"\ny_wheel_mm = \"pos\"\nangle_rad = \"g\"\nfx_n = \"f\"\n";
+    let curves = |names: &[&str]| {
+        names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| {
+                format!(
+                    "[[curve]]\nname = \"{n}\"\nradius = {}\nspeed_kmh = {}\nlength = 50\nweight = 1\n",
+                    300 + 100 * i,
+                    50 + 10 * i
+                )
+            })
+            .collect::<String>()
+    };
+    let set = |names: &[&str]| {
+        let text = format!(
+            "{}[mbs]\nkind = \"external\"\ncommand = 'sh {script} {{out}} {{speed}} {{curve}}'\n{mapping}\n{}",
+            head(),
+            curves(names)
+        );
+        SimSet::from_toml_str(&text, "all.toml").unwrap()
+    };
+    let s = set(&["a", "b", "c", "d", "e"]);
+    let rails = mbs::load_rails(&s).unwrap();
+    let wheel = mbs::load_wheel(&s).unwrap();
+    let cases = s.cases();
+    let out = mbs::run_all(&s, &cases, &wheel, &rails, false).unwrap();
+    assert_eq!(out.len(), 5);
+    for (i, r) in out.iter().enumerate() {
+        // Sample length 2π·0.46 = 2.89 m: rows at 0 and 3 m are two samples.
+        assert_eq!(r.len(), 2);
+        assert_eq!(r[0].result.force[0], 50.0 + 10.0 * i as f64, "case {i}");
+        assert_eq!(r[1].result.normal, 2000.0);
+    }
+    let s = set(&["a", "fail", "c"]);
+    let e = format!(
+        "{:#}",
+        mbs::run_all(&s, &s.cases(), &wheel, &rails, false).unwrap_err()
+    );
+    assert!(
+        e.contains("type curve 'fail'") && e.contains("cannot run fail"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn builtin_case_matches_a_direct_simulation() {
+    // Oracle: the same run assembled by hand from the `simulate` command's building blocks
+    // (profiles loaded from files, `Setup::geometry`, the tables, `simulate`). Checks the
+    // wiring of the set: in-memory wheel, rail mounting, friction override, irregularity and
+    // seed, step, creep grid and contact step.
+    use wearcore_cli::commands::geometry::Setup;
+    use wearcore_cli::commands::TrackArgs;
+    use wearcore_cli::sim::tables::{ContactTable, ContactTableParams, CreepGrid, CreepTable};
+    use wearcore_cli::sim::track::{
+        Irregularity, IrregularityLevel, TrackLayout, TypeCurve, WavelengthBand,
+        DEFAULT_SAMPLE_SPACING,
+    };
+    use wearcore_cli::sim::vehicle::{simulate, SimOptions, SimTables, VehicleParams};
+    let text = format!(
+        "{}[mbs]\nstep_ms = 1.0\ncreep_grid = \"coarse\"\ncontact_step_mm = 0.2\n\n\
+         [[curve]]\nname = \"s\"\nradius = \"straight\"\nspeed_kmh = 50\nlength = 8\nentry = 5\nexit = 5\n\
+         friction = 0.25\nirregularity = \"low\"\nseed = 5\nweight = 1\n",
+        head()
+    );
+    let set = SimSet::from_toml_str(&text, "direct.toml").unwrap();
+    let rails = mbs::load_rails(&set).unwrap();
+    let wheel = mbs::load_wheel(&set).unwrap();
+    let got = mbs::run_case(&set, &set.cases()[0], &wheel, &rails).unwrap();
+
+    let t = TrackArgs {
+        rail_canted: false,
+        inclination: None,
+        gauge: 1435.0,
+        flange_back: 1360.0,
+        radius: 460.0,
+        smooth: None,
+    };
+    let setup = Setup::load(
+        &fixture("profiles/s1002.prw"),
+        &fixture("profiles/uic60.prr"),
+        None,
+        None,
+        &t,
+    )
+    .unwrap();
+    let geo = setup.geometry().unwrap();
+    let d = ContactTableParams::default();
+    let tp = ContactTableParams {
+        grid: wearcore::geometry::LateralGrid {
+            step: 0.2e-3,
+            ..d.grid
+        },
+        ..d
+    };
+    let contact = ContactTable::build(&geo, &tp).unwrap();
+    let creep = CreepTable::build::<30, 30>(&CreepGrid::coarse()).unwrap();
+    let mut params = VehicleParams::read(&fixture("vehicles/coach.toml")).unwrap();
+    params.friction = 0.25;
+    let curve = TypeCurve::parse("radius=straight,speed=50,length=8,entry=5,exit=5").unwrap();
+    let layout = TrackLayout::new(&curve).unwrap();
+    let irr = Irregularity::synthesize(
+        IrregularityLevel::Low,
+        layout.total_length(),
+        DEFAULT_SAMPLE_SPACING,
+        5,
+        WavelengthBand::default(),
+    )
+    .unwrap();
+    let tables = SimTables {
+        contact: &contact,
+        creep: &creep,
+        material: wearcore::hertz::Material::default(),
+    };
+    let opts = SimOptions {
+        step: 1e-3,
+        ..SimOptions::default()
+    };
+    let want = simulate(&params, &layout, Some(&irr), tables, &opts).unwrap();
+    assert_eq!(got.len(), want.len());
+    assert!(!got.is_empty());
+    let mut max_rel = 0.0f64;
+    for (a, b) in got.iter().zip(&want) {
+        assert_eq!(
+            (a.wheel, a.contact, a.distance),
+            (b.wheel, b.contact, b.distance)
+        );
+        for (x, y) in [
+            (a.eta, b.eta),
+            (a.result.normal, b.result.normal),
+            (a.result.creep[0], b.result.creep[0]),
+            (a.result.creep[1], b.result.creep[1]),
+            (a.result.creep[2], b.result.creep[2]),
+            (a.result.y_wheel, b.result.y_wheel),
+        ] {
+            let rel = (x - y).abs() / y.abs().max(1e-12);
+            max_rel = max_rel.max(rel);
+        }
+    }
+    // The set's material is E = 209.92 GPa, ν = 0.28, i.e. G = 82 GPa up to rounding.
+    assert!(max_rel < 1e-9, "largest relative difference {max_rel}");
+    eprintln!(
+        "builtin vs direct: {} records, max rel diff {max_rel:e}",
+        got.len()
+    );
+}

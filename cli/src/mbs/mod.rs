@@ -18,7 +18,7 @@ pub mod external;
 pub mod mapping;
 
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -102,6 +102,7 @@ fn run_cached(
         )
     });
     let run = || -> Result<Vec<SampleRecord>> {
+        set.wheel.single()?;
         let rail = rail?;
         match &set.mbs {
             MbsSpec::Builtin(b) => {
@@ -124,7 +125,9 @@ fn run_cached(
 }
 
 /// Runs all `cases` in parallel (results in case order); `progress` shows a progress bar on
-/// stderr if it is a terminal. The first failing case (in case order) is the error.
+/// stderr if it is a terminal. After a failure no further case is started; the first failing
+/// case in case order is the error (the queue hands out cases in order, so every case before
+/// it has run).
 pub fn run_all(
     set: &SimSet,
     cases: &[Case],
@@ -149,15 +152,22 @@ pub fn run_all(
     );
     let cache = Cache::new(rails.len());
     let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
     let results: Vec<Mutex<Option<Result<Vec<SampleRecord>>>>> =
         cases.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|s| {
         for _ in 0..threads {
             s.spawn(|| loop {
+                if failed.load(Ordering::SeqCst) {
+                    break;
+                }
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(case) = cases.get(i) else { break };
                 bar.set_message(case.name.clone());
                 let r = run_cached(set, case, wheel, rails, &cache);
+                if r.is_err() {
+                    failed.store(true, Ordering::SeqCst);
+                }
                 if let Ok(mut slot) = results[i].lock() {
                     *slot = Some(r);
                 }
