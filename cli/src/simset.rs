@@ -790,7 +790,7 @@ fn parse(text: &str, name: &str, base: &Path, stem: &str) -> Result<SimSet> {
         .map(|v| positive(v, "sample_length"))
         .transpose()?;
     let target_distance = positive(raw.target_distance_km, "target_distance_km")? * 1e3;
-    let (mbs, default_seed) = mbs_spec(&raw.mbs, name, &rel).with_context(|| name.to_string())?;
+    let (mbs, default_seed) = mbs_spec(&raw.mbs, &rel).with_context(|| name.to_string())?;
     if matches!(mbs, MbsSpec::Builtin(_)) && matches!(wheel, WheelSpec::PerWheel(_)) {
         bail!(
             "{name}: per-wheel profiles (`profiles`) are not supported with the built-in MBS, \
@@ -891,7 +891,7 @@ fn wear_spec(w: &RawWear) -> Result<WearSpec> {
     Ok(WearSpec { maps })
 }
 
-fn mbs_spec(m: &RawMbs, name: &str, rel: &dyn Fn(&str) -> PathBuf) -> Result<(MbsSpec, u64)> {
+fn mbs_spec(m: &RawMbs, rel: &dyn Fn(&str) -> PathBuf) -> Result<(MbsSpec, u64)> {
     let seed = m.seed.unwrap_or(1);
     let kind = m.kind.as_deref().unwrap_or("builtin");
     let builtin_only = [
@@ -957,9 +957,7 @@ fn mbs_spec(m: &RawMbs, name: &str, rel: &dyn Fn(&str) -> PathBuf) -> Result<(Mb
             let mapping = match &m.mapping {
                 None => ColumnMapping::identity(),
                 Some(MappingRef::File(f)) => ColumnMapping::read(&rel(f))?,
-                Some(MappingRef::Inline(raw)) => {
-                    ColumnMapping::from_raw(raw, &format!("{name} [mbs.mapping]"))?
-                }
+                Some(MappingRef::Inline(raw)) => ColumnMapping::from_raw(raw, "[mbs.mapping]")?,
             };
             Ok((
                 MbsSpec::External(Box::new(ExternalMbs {
