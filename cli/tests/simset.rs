@@ -96,6 +96,10 @@ fn thesis_fixture_parses_with_documented_values() {
     assert!((cases[0].key.curvature - 1.0 / 338.0).abs() < 1e-15);
     assert!((cases[0].key.speed - 60.0 / 3.6).abs() < 1e-12);
     assert!((cases[0].key.cant - 0.085).abs() < 1e-15);
+    let spacing = mbs::sample_spacing(&s).unwrap();
+    assert!((spacing - 2.0 * std::f64::consts::PI * 0.46).abs() < 1e-12);
+    let info = mbs::curve_info(&cases[0], spacing);
+    assert_eq!((info.key, info.weight), (cases[0].key, 0.02));
     assert_eq!(cases[7].key.curvature, 0.0);
     let g = s.material.material();
     assert!((g.shear_modulus - 82e9).abs() < 1.0, "{}", g.shear_modulus);

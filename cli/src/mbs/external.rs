@@ -28,7 +28,7 @@ use wait_timeout::ChildExt;
 use super::Rail;
 use crate::formats::{self, ProfileKind};
 use crate::setup::CliProfile;
-use crate::sim::vehicle::{SampleRecord, VehicleParams};
+use crate::sim::vehicle::SampleRecord;
 use crate::simset::{Case, ExternalMbs, IrregularitySpec, ProfileFormat, SimSet};
 
 /// The placeholders a command template may use.
@@ -108,10 +108,7 @@ pub fn run(
     wheel: &CliProfile,
     rail: &Rail,
 ) -> Result<Vec<SampleRecord>> {
-    let params = VehicleParams::read(&set.vehicle)?;
-    let spacing = set
-        .sample_length
-        .unwrap_or(2.0 * std::f64::consts::PI * params.geometry.nominal_radius);
+    let spacing = super::sample_spacing(set)?;
     let n = RUN_COUNTER.fetch_add(1, Ordering::SeqCst);
     let dir = std::env::temp_dir().join(format!(
         "wearcore-mbs-{}-{n}-{}",

@@ -22,7 +22,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
 use anyhow::{anyhow, bail, Context, Result};
-use wearcore::mbs::{ContactRecord, WheelRecord, MAX_RECORD_CONTACTS};
+use wearcore::mbs::{ContactRecord, CurveInfo, WheelRecord, MAX_RECORD_CONTACTS};
 
 use crate::formats::ProfileKind;
 use crate::setup::{self, CliProfile, CliRail, LoadOptions};
@@ -60,6 +60,27 @@ pub fn load_rails(set: &SimSet) -> Result<Vec<Rail>> {
 pub fn load_wheel(set: &SimSet) -> Result<Box<CliProfile>> {
     let p = set.wheel.single()?;
     Ok(setup::load_profile(p, Some(ProfileKind::Wheel), &LoadOptions::default())?.profile)
+}
+
+/// Running distance per sample \[m\]: the set's `sample_length`, else one wheel revolution
+/// `2π r0` of the vehicle file (the built-in model's default).
+pub fn sample_spacing(set: &SimSet) -> Result<f64> {
+    match set.sample_length {
+        Some(l) => Ok(l),
+        None => {
+            let p = crate::sim::vehicle::VehicleParams::read(&set.vehicle)?;
+            Ok(2.0 * std::f64::consts::PI * p.geometry.nominal_radius)
+        }
+    }
+}
+
+/// The core's description of a case (keys, weight, sample spacing from [`sample_spacing`]).
+pub fn curve_info(case: &Case, sample_spacing: f64) -> CurveInfo {
+    CurveInfo {
+        key: case.key,
+        weight: case.weight,
+        sample_spacing,
+    }
 }
 
 /// Runs the MBS of one case with the wheel profile `wheel` (all wheels) on `rails`
