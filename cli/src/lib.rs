@@ -3,8 +3,10 @@
 
 pub mod commands;
 pub mod formats;
+pub mod mbs;
 pub mod plot;
 pub mod setup;
 pub mod sim;
-pub mod wearloop;
+pub mod simset;
 pub mod table;
+pub mod wearloop;
