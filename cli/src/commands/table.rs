@@ -22,8 +22,27 @@ pub enum TableCommand {
     Info(InfoArgs),
     /// Check a look-up table completely (exit 0 if valid, else an error naming the problem).
     Verify(VerifyArgs),
+    /// Build the look-up table of a simulation set: run its MBS with the set's wheel profile, or
+    /// read the per-case CSV files of `simulate --simset` (`--from-mbs DIR`).
+    Build(BuildArgs),
     /// Build a look-up table from MBS output CSV files of `wearcore-cli simulate`.
     FromMbs(Box<FromMbsArgs>),
+}
+
+/// Arguments of `table build`.
+#[derive(Debug, clap::Args)]
+pub struct BuildArgs {
+    /// Simulation set (TOML).
+    pub simset: PathBuf,
+    /// Output table file.
+    pub out: PathBuf,
+    /// Read the MBS output from `DIR/<case>.csv` (as `simulate --simset FILE --out DIR` writes
+    /// it) instead of running the MBS.
+    #[arg(long, value_name = "DIR")]
+    pub from_mbs: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `table info`.
@@ -75,8 +94,47 @@ pub fn run(c: TableCommand) -> Result<()> {
     match c {
         TableCommand::Info(a) => info(&a),
         TableCommand::Verify(a) => verify(&a),
+        TableCommand::Build(a) => build(&a),
         TableCommand::FromMbs(a) => from_mbs(&a),
     }
+}
+
+fn build(a: &BuildArgs) -> Result<()> {
+    let set = crate::simset::SimSet::read(&a.simset)?;
+    let prep = crate::wearloop::run::Prepared::new(&set)?;
+    let bytes = match &a.from_mbs {
+        None => {
+            let wheel = crate::mbs::load_wheel(&set)?;
+            prep.mbs_table(&wheel, !a.quiet)?
+        }
+        Some(dir) => {
+            let mapping = crate::mbs::mapping::ColumnMapping::identity();
+            let all = prep
+                .cases
+                .iter()
+                .map(|case| {
+                    mapping.read_csv(
+                        &dir.join(format!("{}.csv", case.name)),
+                        &case.name,
+                        case.curve.speed,
+                        prep.spacing,
+                    )
+                })
+                .collect::<Result<Vec<_>>>()?;
+            prep.table_from_records(&all)?
+        }
+    };
+    crate::formats::write_bytes(&a.out, &bytes)
+        .with_context(|| format!("{}: cannot write", a.out.display()))?;
+    let t = parse(&a.out, &bytes)?;
+    eprintln!(
+        "{}: {} bytes, {} type curves, {} wheels",
+        a.out.display(),
+        bytes.len(),
+        t.curves(),
+        t.wheels()
+    );
+    Ok(())
 }
 
 fn read(path: &Path) -> Result<Vec<u8>> {

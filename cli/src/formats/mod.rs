@@ -456,6 +456,14 @@ pub fn write_text(path: &Path, text: &str) -> std::io::Result<()> {
     std::fs::write(path, text)
 }
 
+/// Writes `bytes` to `path`, creating missing parent directories first.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(path, bytes)
+}
+
 /// Writes a SIMPACK `.prw` (wheel) or `.prr` (rail) file that [`read_profile`] reads back to
 /// the same points, in the convention of the Manchester benchmark files (see
 /// [`simpack::write`] for the keys written).

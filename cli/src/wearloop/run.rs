@@ -63,15 +63,22 @@ pub struct RunOptions {
     pub table: Option<PathBuf>,
 }
 
-/// The fixed parts of a run.
-struct Context_<'a> {
-    set: &'a SimSet,
-    cases: Vec<Case>,
-    rails: Vec<Rail>,
-    spacing: f64,
-    wheelset: WheelsetGeometry,
-    track: TrackGeometry,
-    params: WearStepParams,
+/// The fixed parts of a run: the set, its cases, rails and geometry, the wear-step parameters.
+pub struct Prepared<'a> {
+    /// The simulation set.
+    pub set: &'a SimSet,
+    /// Its cases (rail mixes expanded).
+    pub cases: Vec<Case>,
+    /// Its rails, mounted.
+    pub rails: Vec<Rail>,
+    /// Sample spacing \[m\].
+    pub spacing: f64,
+    /// Wheelset dimensions.
+    pub wheelset: WheelsetGeometry,
+    /// Track dimensions (inclination 0: the rails are mounted).
+    pub track: TrackGeometry,
+    /// Wear-step parameters from the set.
+    pub params: WearStepParams,
 }
 
 /// Keeps the samples with every wheelset on the circular curve (see the module docs).
@@ -98,12 +105,67 @@ pub fn circle_window(records: &[SampleRecord], case: &Case) -> Result<Vec<Sample
     Ok(out)
 }
 
-impl Context_<'_> {
+impl<'a> Prepared<'a> {
+    /// Loads everything of `set` a run needs.
+    pub fn new(set: &'a SimSet) -> Result<Self> {
+        let vehicle = VehicleParams::read(&set.vehicle)?;
+        let r0 = vehicle.geometry.nominal_radius;
+        // rails are mounted by the set (each with its own inclination): the table and the wear
+        // step see them mounted, so the geometry's inclination is 0
+        let (wheelset, track) = setup::wheelset_track(
+            set.track.gauge * 1e3,
+            set.track.flange_back * 1e3,
+            r0 * 1e3,
+            0.0,
+        )?;
+        let material = set.material.material();
+        let params = WearStepParams {
+            depth_limit: set.step.max_depth,
+            distance_limit: set.step.max_distance,
+            wear_smoothing: set.smoothing.wear,
+            profile_smoothing: set.smoothing.profile,
+            material,
+            hardness: set.material.hardness,
+            wear_maps: set.wear.maps,
+            detection: DetectionParams {
+                material,
+                ..DetectionParams::default()
+            },
+            symmetric: set.symmetric,
+            profile_step: setup::WHEEL_RESAMPLE_STEP,
+        };
+        let rails = mbs::load_rails(set)?;
+        if rails.is_empty() {
+            bail!("{}: no rail profile", set.path.display());
+        }
+        Ok(Prepared {
+            set,
+            cases: set.cases(),
+            rails,
+            spacing: mbs::sample_spacing(set)?,
+            wheelset,
+            track,
+            params,
+        })
+    }
+
     /// Runs the MBS of every case with `wheel` and builds the look-up table.
-    fn mbs_table(&self, wheel: &CliProfile, progress: bool) -> Result<Vec<u8>> {
+    pub fn mbs_table(&self, wheel: &CliProfile, progress: bool) -> Result<Vec<u8>> {
         let all = mbs::run_all(self.set, &self.cases, wheel, &self.rails, progress)?;
+        self.table_from_records(&all)
+    }
+
+    /// Builds the look-up table from the MBS records of every case (in case order).
+    pub fn table_from_records(&self, all: &[Vec<SampleRecord>]) -> Result<Vec<u8>> {
+        if all.len() != self.cases.len() {
+            bail!(
+                "{} MBS results for {} type-curve cases",
+                all.len(),
+                self.cases.len()
+            );
+        }
         let mut curves: Vec<(CurveInfo, Vec<WheelRecord>)> = Vec::with_capacity(all.len());
-        for (case, records) in self.cases.iter().zip(&all) {
+        for (case, records) in self.cases.iter().zip(all) {
             let window = circle_window(records, case)
                 .with_context(|| format!("type curve '{}'", case.name))?;
             let recs = mbs::to_wheel_records(&window, WHEELS)
@@ -187,44 +249,8 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let started = Instant::now();
     let set = SimSet::read(set_path)?;
     let target = opts.distance.unwrap_or(set.target_distance);
-    let vehicle = VehicleParams::read(&set.vehicle)?;
-    let r0 = vehicle.geometry.nominal_radius;
-    // rails are mounted by the set (each with its own inclination): the table and the wear step
-    // see them mounted, so the geometry's inclination is 0
-    let (wheelset, track) = setup::wheelset_track(
-        set.track.gauge * 1e3,
-        set.track.flange_back * 1e3,
-        r0 * 1e3,
-        0.0,
-    )?;
-    let material = set.material.material();
-    let params = WearStepParams {
-        depth_limit: set.step.max_depth,
-        distance_limit: set.step.max_distance,
-        wear_smoothing: set.smoothing.wear,
-        profile_smoothing: set.smoothing.profile,
-        material,
-        hardness: set.material.hardness,
-        wear_maps: set.wear.maps,
-        detection: DetectionParams {
-            material,
-            ..DetectionParams::default()
-        },
-        symmetric: set.symmetric,
-        profile_step: setup::WHEEL_RESAMPLE_STEP,
-    };
-    let ctx = Context_ {
-        set: &set,
-        cases: set.cases(),
-        rails: mbs::load_rails(&set)?,
-        spacing: mbs::sample_spacing(&set)?,
-        wheelset,
-        track,
-        params,
-    };
-    if ctx.rails.is_empty() {
-        bail!("{}: no rail profile", set_path.display());
-    }
+    let ctx = Prepared::new(&set)?;
+    let (wheelset, track) = (ctx.wheelset, ctx.track);
     let initial = mbs::load_wheel(&set)?;
     let mut profile = initial.clone();
     let first_rail: &CliRail = &ctx.rails[0].mounted;
@@ -247,9 +273,8 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let mut all_profiles = vec![points_mm(&profile)];
     let mut all_wear: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
 
-    let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> = Box::new(
-        WearWork::new(WEAR_Y0, WEAR_DY).map_err(|e| anyhow!("wear grid: {e}"))?,
-    );
+    let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> =
+        Box::new(WearWork::new(WEAR_Y0, WEAR_DY).map_err(|e| anyhow!("wear grid: {e}"))?);
     let y_mm: Vec<f64> = (0..WEAR_BINS).map(|k| work.bin_centre(k) * 1e3).collect();
     let mut accumulated = vec![0.0f64; WEAR_BINS];
     let mut at_mbs = accumulated.clone();
@@ -286,7 +311,8 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
                 .mbs_table(&profile, opts.progress)
                 .with_context(|| format!("step {step}: MBS"))?;
             let lut = out.join("table.lut");
-            std::fs::write(&lut, &bytes).with_context(|| format!("{}: cannot write", lut.display()))?;
+            crate::formats::write_bytes(&lut, &bytes)
+                .with_context(|| format!("{}: cannot write", lut.display()))?;
             table_bytes = Some(bytes);
             rails_cache = None;
             mbs_runs += 1;
