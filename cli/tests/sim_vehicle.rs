@@ -7,7 +7,7 @@
 //! curving behaviour every vehicle-dynamics engineer expects (leading outer wheel in flange
 //! contact with a large angle of attack, trailing wheelset nearer the centre).
 //!
-//! Debug builds use the coarse creep grid, a 0.2 mm contact grid, a 1 ms step and shorter runs; release
+//! Debug builds use the coarse creep grid, a 0.2 mm contact grid and shorter runs; release
 //! builds the default tables (figures in docs/simulation.md are from release runs).
 
 use std::sync::OnceLock;
@@ -85,11 +85,7 @@ fn coach() -> VehicleParams {
 }
 
 fn step() -> f64 {
-    if RELEASE {
-        DEFAULT_STEP
-    } else {
-        1e-3
-    }
+    DEFAULT_STEP
 }
 
 /// Mean of `f(record)` over the records of `wheel`'s first contact with `s_c` in `[from, to]`.
@@ -339,10 +335,10 @@ fn curve_leading_wheelset_flanges_and_matches_oracle() {
 
 #[test]
 fn halving_the_step_converges() {
-    // Coarse step vs half of it on the same curve (release: 0.4 vs 0.2 ms; debug 2 vs 1 ms).
-    let h = 2.0 * step();
-    let (coarse, _) = run_curve(h);
-    let fine = &curve_run().records;
+    // Default step vs half of it on the same curve (2 vs 1 ms; samples on step boundaries).
+    let h = 0.5 * step();
+    let (fine, _) = run_curve(h);
+    let coarse = &curve_run().records;
     assert_eq!(coarse.len(), fine.len());
     let (mut dy, mut dpsi, mut dn) = (0.0_f64, 0.0_f64, 0.0_f64);
     for (a, b) in coarse.iter().zip(fine) {
@@ -353,7 +349,7 @@ fn halving_the_step_converges() {
         dn = dn.max((a.result.normal - b.result.normal).abs());
     }
     eprintln!(
-        "step {h} vs {}: max |Δy| {:.3e} mm, |Δψ| {:.3e} mrad, |ΔN| {:.1} N",
+        "step {} vs {h}: max |Δy| {:.3e} mm, |Δψ| {:.3e} mrad, |ΔN| {:.1} N",
         step(),
         dy * 1e3,
         dpsi * 1e3,

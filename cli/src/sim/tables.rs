@@ -514,16 +514,28 @@ impl LoadSplit {
 /// approach `δ` such that the total (by `basis`) equals `total` [N].
 pub fn split_load(wheel: &WheelState, total: f64, basis: LoadBasis) -> Result<LoadSplit> {
     let pts = wheel.points();
-    let gaps: Vec<f64> = pts.iter().map(|p| p.gap).collect();
-    let cosg: Vec<f64> = pts.iter().map(|p| math::cos(p.angle)).collect();
-    let d1: Vec<f64> = pts.iter().map(|p| p.hertz_delta1).collect();
-    let (approach, loads) = hertz_load_split(&gaps, &cosg, &d1, total, basis)?;
+    let n = pts.len().min(STATE_POINTS);
+    // Fixed-size scratch: no allocation per call (called per wheel and force evaluation).
+    let mut gaps = [0.0; STATE_POINTS];
+    let mut cosg = [0.0; STATE_POINTS];
+    let mut d1 = [0.0; STATE_POINTS];
+    for (i, p) in pts.iter().take(n).enumerate() {
+        gaps[i] = p.gap;
+        cosg[i] = math::cos(p.angle);
+        d1[i] = p.hertz_delta1;
+    }
     let mut out = LoadSplit {
-        approach,
-        n: pts.len(),
+        n,
         ..LoadSplit::default()
     };
-    out.loads[..pts.len()].copy_from_slice(&loads);
+    out.approach = load_split_into(
+        &gaps[..n],
+        &cosg[..n],
+        &d1[..n],
+        total,
+        basis,
+        &mut out.loads[..n],
+    )?;
     Ok(out)
 }
 
@@ -537,18 +549,32 @@ pub fn hertz_load_split(
     total: f64,
     basis: LoadBasis,
 ) -> Result<(f64, Vec<f64>)> {
+    let mut loads = vec![0.0; gaps.len()];
+    let delta = load_split_into(gaps, cos_gamma, delta1, total, basis, &mut loads)?;
+    Ok((delta, loads))
+}
+
+/// [`hertz_load_split`] writing the loads into `out` (same length as `gaps`); returns `δ`.
+fn load_split_into(
+    gaps: &[f64],
+    cos_gamma: &[f64],
+    delta1: &[f64],
+    total: f64,
+    basis: LoadBasis,
+    out: &mut [f64],
+) -> Result<f64> {
     if !(total.is_finite() && total >= 0.0) {
         bail!("load split: the total load must be finite and >= 0, got {total}");
     }
     let n = gaps.len();
-    if cos_gamma.len() != n || delta1.len() != n {
+    if cos_gamma.len() != n || delta1.len() != n || out.len() != n {
         bail!("load split: inconsistent input lengths");
     }
     if n == 0 {
         if total > 0.0 {
             bail!("load split: a lifted wheel cannot carry {total} N");
         }
-        return Ok((0.0, Vec::new()));
+        return Ok(0.0);
     }
     if gaps
         .iter()
@@ -562,7 +588,8 @@ pub fn hertz_load_split(
     }
     let gmin = gaps.iter().copied().fold(f64::INFINITY, f64::min);
     if total == 0.0 {
-        return Ok((gmin, vec![0.0; n]));
+        out.iter_mut().for_each(|l| *l = 0.0);
+        return Ok(gmin);
     }
     let load_i = |i: usize, delta: f64| -> (f64, f64) {
         let d = (delta - gaps[i]) * cos_gamma[i];
@@ -587,7 +614,16 @@ pub fn hertz_load_split(
             (f + weight(i) * l, df + dl)
         })
     };
-    let (mut lo, mut hi) = (gmin, gmin + 1e-6);
+    // Upper bound: the approach at which the contact with the smallest gap alone carries the
+    // total (the others only add load); lower bound: the smallest gap (no load).
+    let i0 = (0..n).fold(0, |b, i| if gaps[i] < gaps[b] { i } else { b });
+    let single =
+        gmin + delta1[i0] * math::cbrt((total / weight(i0)) * (total / weight(i0))) / cos_gamma[i0];
+    let (mut lo, mut hi) = if single.is_finite() && single > gmin {
+        (gmin, gmin + (single - gmin) * (1.0 + 1e-12))
+    } else {
+        (gmin, gmin + 1e-6)
+    };
     let mut guard = 0;
     while total_at(hi).0 < total {
         lo = hi;
@@ -597,7 +633,8 @@ pub fn hertz_load_split(
             bail!("load split: no approach carries {total} N");
         }
     }
-    let mut delta = 0.5 * (lo + hi);
+    // Newton from the upper bound (the total is convex in δ: monotone convergence from above).
+    let mut delta = hi;
     for _ in 0..200 {
         let (f, df) = total_at(delta);
         let r = f - total;
@@ -616,8 +653,10 @@ pub fn hertz_load_split(
             0.5 * (lo + hi)
         };
     }
-    let loads = (0..n).map(|i| load_i(i, delta).0).collect();
-    Ok((delta, loads))
+    for (i, l) in out.iter_mut().enumerate() {
+        *l = load_i(i, delta).0;
+    }
+    Ok(delta)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -741,6 +780,25 @@ const RHO_INF: f64 = 1e6;
 const RHO_SLOPE: f64 = 1e-6;
 /// File magic of [`CreepTable::save`].
 const MAGIC: &[u8; 8] = b"WCCREEP1";
+
+/// A patch prepared for repeated creep lookups ([`CreepTable::patch`], [`CreepTable::eval`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CreepPatch {
+    /// `false` for an unloaded patch (zero normal force or friction): zero forces.
+    loaded: bool,
+    /// `[G c² C11, G c² C22, G c³ C23]/(μN)`: creepage → normalised creepage.
+    scale: [f64; 3],
+    /// `μN` \[N\].
+    mn: f64,
+    /// `c = √(ab)` \[m\].
+    c: f64,
+    /// Ellipse-ratio interpolation index and fraction.
+    ig: usize,
+    lgf: f64,
+    /// Spin weight `w(g)`.
+    spin_scale: f64,
+    out_of_range: bool,
+}
 
 /// Creep forces tabulated with FASTSIM in Kalker's normalisation (module docs).
 #[derive(Debug, Clone, PartialEq)]
@@ -880,12 +938,33 @@ impl CreepTable {
     /// normalised creepages `u = (ξ', η', φ')` (finite; [`Self::lookup`] checks its inputs); the
     /// flag reports a clamped `g`.
     pub fn lookup_normalised(&self, g: f64, u: [f64; 3]) -> ([f64; 3], bool) {
-        // Symmetries: F(−u) = −F(u); F(ξ', −η', −φ') = (Fx, −Fy, −Mz).
-        let mut u = u;
+        let (ig, lgf, w, out_of_range) = self.ratio_index(g);
+        (self.normalised_at(ig, lgf, w, u), out_of_range)
+    }
+
+    /// Interpolation position of the ellipse ratio `g` (clamped): `(index, fraction, spin weight
+    /// w(g), out_of_range)`.
+    fn ratio_index(&self, g: f64) -> (usize, f64, f64, bool) {
         let gr = &self.grid;
         let out_of_range = !(g >= gr.g_min && g <= gr.g_max);
         let g = g.clamp(gr.g_min, gr.g_max);
-        u[2] *= gr.spin_scale(g);
+        let lg = (math::ln(g) - math::ln(gr.g_min)) / (math::ln(gr.g_max) - math::ln(gr.g_min));
+        let (ig, lgf) = Self::frac(lg, gr.n_g);
+        (ig, lgf, gr.spin_scale(g), out_of_range)
+    }
+
+    fn frac(x: f64, n: usize) -> (usize, f64) {
+        let f = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
+        let i = (math::floor(f) as usize).min(n - 2);
+        (i, f - i as f64)
+    }
+
+    /// Normalised lookup at a prepared ellipse-ratio position (see [`Self::ratio_index`]).
+    fn normalised_at(&self, ig: usize, lgf: f64, spin_scale: f64, u: [f64; 3]) -> [f64; 3] {
+        // Symmetries: F(−u) = −F(u); F(ξ', −η', −φ') = (Fx, −Fy, −Mz).
+        let mut u = u;
+        let gr = &self.grid;
+        u[2] *= spin_scale;
         let s_odd = if u[0] < 0.0 { -1.0 } else { 1.0 };
         u = u.map(|v| v * s_odd);
         let s_mir = if u[1] < 0.0 { -1.0 } else { 1.0 };
@@ -893,7 +972,7 @@ impl CreepTable {
         u[2] *= s_mir;
         let rho = math::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
         if rho == 0.0 {
-            return ([0.0; 3], false);
+            return [0.0; 3];
         }
         let alpha = math::atan2(u[1], u[0]);
         let beta = math::atan2(u[2], math::hypot(u[0], u[1]));
@@ -902,13 +981,7 @@ impl CreepTable {
         } else {
             1.0
         };
-        let lg = (math::ln(g) - math::ln(gr.g_min)) / (math::ln(gr.g_max) - math::ln(gr.g_min));
-        let frac = |x: f64, n: usize| -> (usize, f64) {
-            let f = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
-            let i = (math::floor(f) as usize).min(n - 2);
-            (i, f - i as f64)
-        };
-        let (ig, lgf) = frac(lg, gr.n_g);
+        let frac = Self::frac;
         let (it, ltf) = frac(t, gr.n_t);
         let (ia, laf) = frac(alpha / (0.5 * math::PI), gr.n_alpha);
         let (ib, lbf) = frac(beta / math::PI + 0.5, gr.n_beta);
@@ -948,10 +1021,7 @@ impl CreepTable {
             f[0] /= m;
             f[1] /= m;
         }
-        (
-            [s_odd * f[0], s_odd * s_mir * f[1], s_odd * s_mir * f[2]],
-            out_of_range,
-        )
+        [s_odd * f[0], s_odd * s_mir * f[1], s_odd * s_mir * f[2]]
     }
 
     /// Creep forces on the wheel for a patch `a × b` [m] (`a` rolling direction), normal force
@@ -966,7 +1036,24 @@ impl CreepTable {
         creep: [f64; 3],
         material: &Material,
     ) -> Result<CreepForces> {
-        let all = [a, b, n, mu, creep[0], creep[1], creep[2]];
+        let patch = self.patch(a, b, n, mu, material)?;
+        self.eval(&patch, creep)
+    }
+
+    /// The creepage-independent part of [`Self::lookup`] for a patch `a × b` \[m\], normal force
+    /// `n` \[N\], friction `mu` and `material`: Kalker coefficients, normalisation and the
+    /// ellipse-ratio interpolation position. [`Self::eval`] with the result gives exactly
+    /// [`Self::lookup`]; a caller that evaluates one patch at several creepages (the free-rolling
+    /// iteration of the vehicle model) prepares it once.
+    pub fn patch(
+        &self,
+        a: f64,
+        b: f64,
+        n: f64,
+        mu: f64,
+        material: &Material,
+    ) -> Result<CreepPatch> {
+        let all = [a, b, n, mu];
         if all.iter().any(|v| !v.is_finite()) {
             bail!("creep table: non-finite input");
         }
@@ -974,7 +1061,7 @@ impl CreepTable {
             bail!("creep table: negative normal force or friction");
         }
         if n == 0.0 || mu == 0.0 {
-            return Ok(CreepForces::default());
+            return Ok(CreepPatch::default());
         }
         if a <= 0.0 || b <= 0.0 {
             bail!("creep table: semi-axes must be positive");
@@ -986,17 +1073,42 @@ impl CreepTable {
         let c = math::sqrt(a * b);
         let mn = mu * n;
         let gm = material.shear_modulus;
-        let u = [
-            gm * c * c * k.c11 * creep[0] / mn,
-            gm * c * c * k.c22 * creep[1] / mn,
-            gm * c * c * c * k.c23 * creep[2] / mn,
-        ];
-        let (f, out_of_range) = self.lookup_normalised(a / b, u);
-        Ok(CreepForces {
-            fx: f[0] * mn,
-            fy: f[1] * mn,
-            mz: f[2] * mn * c,
+        let (ig, lgf, w, out_of_range) = self.ratio_index(a / b);
+        Ok(CreepPatch {
+            loaded: true,
+            scale: [
+                gm * c * c * k.c11 / mn,
+                gm * c * c * k.c22 / mn,
+                gm * c * c * c * k.c23 / mn,
+            ],
+            mn,
+            c,
+            ig,
+            lgf,
+            spin_scale: w,
             out_of_range,
+        })
+    }
+
+    /// Creep forces of a prepared patch ([`Self::patch`]) at creepages `[ξ, η, φ]`.
+    pub fn eval(&self, p: &CreepPatch, creep: [f64; 3]) -> Result<CreepForces> {
+        if creep.iter().any(|v| !v.is_finite()) {
+            bail!("creep table: non-finite input");
+        }
+        if !p.loaded {
+            return Ok(CreepForces::default());
+        }
+        let u = [
+            p.scale[0] * creep[0],
+            p.scale[1] * creep[1],
+            p.scale[2] * creep[2],
+        ];
+        let f = self.normalised_at(p.ig, p.lgf, p.spin_scale, u);
+        Ok(CreepForces {
+            fx: f[0] * p.mn,
+            fy: f[1] * p.mn,
+            mz: f[2] * p.mn * p.c,
+            out_of_range: p.out_of_range,
         })
     }
 

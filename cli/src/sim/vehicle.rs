@@ -47,13 +47,19 @@ use serde::Deserialize;
 use wearcore::hertz::Material;
 use wearcore::math;
 
-use super::tables::{split_load, ContactTable, CreepTable, LoadBasis, TablePoint, STATE_POINTS};
+use super::tables::{
+    split_load, ContactTable, CreepPatch, CreepTable, LoadBasis, TablePoint, STATE_POINTS,
+};
 use super::track::{Irregularity, TrackLayout, GRAVITY};
 
 /// Number of degrees of freedom.
 pub const NDOF: usize = 15;
 /// Default integration step \[s\] (classical RK4).
-pub const DEFAULT_STEP: f64 = 2e-4;
+pub const DEFAULT_STEP: f64 = 2e-3;
+/// Speed-proportional cap of the step \[s²/m\]: the step used is at most `STEP_PER_SPEED · V`
+/// (2 ms at 65 km/h). The creep damping of the wheelsets (`≈ 2 f22/(V m_w)`, the stiffest
+/// modes) grows as `1/V`, so the stable RK4 step shrinks ∝ `V` at low speed.
+pub const STEP_PER_SPEED: f64 = 1.1e-4;
 /// Wheel names in output order (leading wheelset first).
 pub const WHEEL_NAMES: [&str; 8] = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"];
 
@@ -344,6 +350,9 @@ pub struct WheelsetResult {
     pub out_of_range: bool,
     /// Spin radius `r_s = V/Ω` of the freely rolling wheelset \[m\] (pitch equilibrium).
     pub spin_radius: f64,
+    /// Secant slope `dΣrFx/du` of the last free-rolling iteration (`u = r0/r_s − 1`; NaN if
+    /// none was taken) \[N·m\].
+    pub spin_slope: f64,
 }
 
 /// The assembled model: parameters, track, tables. See the module docs.
@@ -450,6 +459,21 @@ impl<'a> Vehicle<'a> {
         dy: f64,
         dpsi: f64,
     ) -> Result<WheelsetResult> {
+        self.wheelset_contact_from(s, y, psi, dy, dpsi, None)
+    }
+
+    /// [`Self::wheelset_contact`] with the free-rolling iteration started at `hint` =
+    /// `(u, slope)` of a previous solution (`u = r0/r_s − 1`, `slope = dΣrFx/du`).
+    #[allow(clippy::too_many_arguments)]
+    fn wheelset_contact_from(
+        &self,
+        s: f64,
+        y: f64,
+        psi: f64,
+        dy: f64,
+        dpsi: f64,
+        hint: Option<(f64, f64)>,
+    ) -> Result<WheelsetResult> {
         let p = &self.params;
         let v = self.layout.speed();
         let kappa = self.layout.curvature(s);
@@ -487,7 +511,29 @@ impl<'a> Vehicle<'a> {
             }
         }
         let list = &list[..cnt];
+        // Per contact, once per evaluation: the prepared creep patch, sin/cos γ and the
+        // creepage parts that do not depend on the spin.
+        let yaw_rate = dpsi / v + kappa;
+        let mut prep = [(CreepPatch::default(), 0.0, 0.0, 0.0, 0.0); 2 * STATE_POINTS];
+        for (slot, &(k, pt, n, a, b)) in prep.iter_mut().zip(list) {
+            let sigma = if k == 0 { 1.0 } else { -1.0 };
+            let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
+            let patch = self
+                .tables
+                .creep
+                .patch(a, b, n, p.friction, &self.tables.material)?;
+            let eta = sigma * (dy - v * psi) / (v * cg);
+            *slot = (
+                patch,
+                sigma * (b0 + pt.y_wheel) * yaw_rate,
+                eta,
+                sg,
+                sigma * yaw_rate * cg,
+            );
+        }
         // Creep forces for the wheelset spin Ω = V/r_s; returns Σ r_i Fx_i (the pitch moment).
+        // Creepages as `creepages()`: ξ = 1 − r/r_s − σ b (ψ̇/V + κ), η = σ(ẏ − Vψ)/(V cos γ),
+        // φ = −sin γ/r_s + σ (ψ̇/V + κ) cos γ.
         let mut forces = [[0.0; 3]; 2 * STATE_POINTS];
         let mut creeps = [[0.0; 3]; 2 * STATE_POINTS];
         let eval = |r_s: f64,
@@ -495,22 +541,15 @@ impl<'a> Vehicle<'a> {
                     creeps: &mut [[f64; 3]; 2 * STATE_POINTS]|
          -> Result<f64> {
             let mut m = 0.0;
-            for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
-                let sigma = if k == 0 { 1.0 } else { -1.0 };
-                let c = creepages(
-                    sigma,
-                    b0 + pt.y_wheel,
-                    pt.rolling_radius,
-                    r_s,
-                    pt.angle,
-                    [dy, psi, dpsi],
-                    v,
-                    kappa,
-                );
-                let f = self
-                    .tables
-                    .creep
-                    .lookup(a, b, n, p.friction, c, &self.tables.material)?;
+            for (i, (&(_, pt, _, _, _), &(patch, xi_yaw, eta, sg, phi_yaw))) in
+                list.iter().zip(prep.iter()).enumerate()
+            {
+                let c = [
+                    1.0 - pt.rolling_radius / r_s - xi_yaw,
+                    eta,
+                    -sg / r_s + phi_yaw,
+                ];
+                let f = self.tables.creep.eval(&patch, c)?;
                 forces[i] = [f.fx, f.fy, f.mz];
                 creeps[i] = c;
                 m += pt.rolling_radius * f.fx;
@@ -519,12 +558,15 @@ impl<'a> Vehicle<'a> {
         };
         // Free rolling (docs/simulation.md): the spin radius r_s solves Σ r_i Fx_i = 0; Σ r Fx
         // increases monotonically with Ω = V/r_s. Illinois regula falsi on u = r0/r_s − 1.
+        let mut slope_out = f64::NAN;
         let r_s = {
             let tol = 1e-6 * self.wheel_load * r0;
             let mut g = |u: f64| eval(r0 / (1.0 + u), &mut forces, &mut creeps);
-            let (mut ua, mut ga) = (0.0, g(0.0)?);
+            // Start at the previous solution of this wheelset (warm start) or at u = 0.
+            let u_start = hint.map_or(0.0, |h| h.0);
+            let (mut ua, mut ga) = (u_start, g(u_start)?);
             if ga.abs() <= tol || list.is_empty() {
-                r0
+                r0 / (1.0 + u_start)
             } else {
                 // Linear-theory slope dΣrFx/du ≈ Σ r² G a b C11 / r0 (C11 ≈ 4.5) as first step.
                 let gm = self.tables.material.shear_modulus;
@@ -535,16 +577,24 @@ impl<'a> Vehicle<'a> {
                     })
                     .sum::<f64>()
                     / r0;
+                // The previous secant slope is a better first step when warm-starting.
+                let slope = match hint {
+                    Some((_, sl)) if sl.is_finite() && sl > 0.0 => sl,
+                    _ => slope,
+                };
                 // Fast path: plain secant from (0, g0) and the linear-theory step (ξ and φ are
                 // exactly linear in u, so g is smooth and monotone); usually 2–3 evaluations.
                 let mut fast = None;
                 {
-                    let (mut u0, mut g0) = (0.0, ga);
-                    let mut u1 = -ga / slope;
+                    let (mut u0, mut g0) = (ua, ga);
+                    let mut u1 = ua - ga / slope;
                     let mut g1 = g(u1)?;
                     for _ in 0..8 {
                         if g1.abs() <= tol {
                             fast = Some(u1);
+                            if g1 != g0 && u1 != u0 {
+                                slope_out = (g1 - g0) / (u1 - u0);
+                            }
                             break;
                         }
                         if g1 == g0 || !u1.is_finite() || u1.abs() > 0.1 {
@@ -559,7 +609,7 @@ impl<'a> Vehicle<'a> {
                 if let Some(u) = fast {
                     r0 / (1.0 + u)
                 } else {
-                    let mut ub = -ga / slope;
+                    let mut ub = ua - ga / slope;
                     let mut gb = g(ub)?;
                     let mut guard = 0;
                     // Secant steps (limited) until the root is bracketed.
@@ -613,6 +663,7 @@ impl<'a> Vehicle<'a> {
         };
         // `forces`/`creeps` hold the last evaluation, which is the one at `r_s`.
         out.spin_radius = r_s;
+        out.spin_slope = slope_out;
         for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
             let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
@@ -644,7 +695,20 @@ impl<'a> Vehicle<'a> {
         s_c: f64,
         q: &[f64; NDOF],
         v: &[f64; NDOF],
+        contacts: Option<&mut [WheelsetResult; 4]>,
+    ) -> Result<[f64; NDOF]> {
+        self.forces_with_hints(s_c, q, v, contacts, None)
+    }
+
+    /// [`Self::generalized_forces`] with warm starts of the free-rolling iteration: `hints[w]`
+    /// holds `(u, slope)` of wheelset `w` (NaN `u` = none) and is updated.
+    fn forces_with_hints(
+        &self,
+        s_c: f64,
+        q: &[f64; NDOF],
+        v: &[f64; NDOF],
         mut contacts: Option<&mut [WheelsetResult; 4]>,
+        mut hints: Option<&mut [(f64, f64); 4]>,
     ) -> Result<[f64; NDOF]> {
         let p = &self.params;
         let speed = self.layout.speed();
@@ -664,7 +728,24 @@ impl<'a> Vehicle<'a> {
         f[12] -= self.mass[12] * au[6];
         // Wheel–rail forces.
         for w in 0..4 {
-            let r = self.wheelset_contact(s[w], q[2 * w], q[2 * w + 1], v[2 * w], v[2 * w + 1])?;
+            let hint = hints.as_deref().map(|h| h[w]).filter(|h| h.0.is_finite());
+            let r = self.wheelset_contact_from(
+                s[w],
+                q[2 * w],
+                q[2 * w + 1],
+                v[2 * w],
+                v[2 * w + 1],
+                hint,
+            )?;
+            if let Some(h) = hints.as_deref_mut() {
+                let u = r0_over(self.params.geometry.nominal_radius, r.spin_radius);
+                let sl = if r.spin_slope.is_finite() {
+                    r.spin_slope
+                } else {
+                    h[w].1
+                };
+                h[w] = (u, sl);
+            }
             if r.out_of_range {
                 bail!(
                     "wheelset {} at s = {:.3} m: lateral displacement {:.2} mm relative to the rails \
@@ -735,10 +816,15 @@ impl<'a> Vehicle<'a> {
     }
 
     /// Time derivative of the state `(q, v)` at car-body position `s_c`.
-    fn derivative(&self, s_c: f64, x: &[f64; 2 * NDOF]) -> Result<[f64; 2 * NDOF]> {
+    fn derivative(
+        &self,
+        s_c: f64,
+        x: &[f64; 2 * NDOF],
+        hints: &mut [(f64, f64); 4],
+    ) -> Result<[f64; 2 * NDOF]> {
         let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
         let v: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
-        let f = self.generalized_forces(s_c, &q, &v, None)?;
+        let f = self.forces_with_hints(s_c, &q, &v, None, Some(hints))?;
         let mut d = [0.0; 2 * NDOF];
         for i in 0..NDOF {
             d[i] = v[i];
@@ -884,30 +970,34 @@ pub fn simulate(
         bail!("sample spacing must be > 0");
     }
     let length = end - opts.start;
-    let steps = math::ceil(length / (v * h)) as u64;
+    // Steps per sample: the step is reduced (never enlarged) so that every sample falls exactly
+    // on a step boundary (no timing offset between the sample distance and the state).
+    let h = h.min(STEP_PER_SPEED * v);
+    let per_sample = (math::ceil(spacing / (v * h)) as u64).max(1);
+    let h = spacing / (v * per_sample as f64);
+    let steps = math::ceil(length / (v * h) - 1e-9) as u64;
     let mut x = [0.0; 2 * NDOF];
     let mut out = Vec::new();
     let mut contacts = [WheelsetResult::default(); 4];
-    let mut next_sample = 0u64;
+    let mut hints = [(f64::NAN, f64::NAN); 4];
     for n in 0..=steps {
         let t = n as f64 * h;
         let dist = v * t;
         let s_c = opts.start + dist;
-        if dist >= next_sample as f64 * spacing {
+        if n % per_sample == 0 {
             let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
             let vv: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
             veh.generalized_forces(s_c, &q, &vv, Some(&mut contacts))?;
             push_records(&mut out, dist, t, &q, &contacts);
-            next_sample = math::floor(dist / spacing) as u64 + 1;
         }
         if n == steps {
             break;
         }
         // Classical RK4.
-        let k1 = veh.derivative(s_c, &x)?;
-        let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1))?;
-        let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2))?;
-        let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3))?;
+        let k1 = veh.derivative(s_c, &x, &mut hints)?;
+        let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1), &mut hints)?;
+        let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2), &mut hints)?;
+        let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3), &mut hints)?;
         for i in 0..2 * NDOF {
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
@@ -916,6 +1006,11 @@ pub fn simulate(
         }
     }
     Ok(out)
+}
+
+/// `u = r0/r_s − 1` of a spin radius.
+fn r0_over(r0: f64, r_s: f64) -> f64 {
+    r0 / r_s - 1.0
 }
 
 fn axpy(x: &[f64; 2 * NDOF], a: f64, d: &[f64; 2 * NDOF]) -> [f64; 2 * NDOF] {
