@@ -14,6 +14,13 @@ fn fixture(rel: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures")).join(rel)
 }
 
+/// CPU time of the calling thread \[s\] (first field of `/proc/thread-self/schedstat`, ns).
+fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 fn bench(c: &mut Criterion) {
     let t = TrackArgs {
         rail_canted: false,
@@ -49,18 +56,32 @@ fn bench(c: &mut Criterion) {
         end: Some(b[1] + 220.0),
         ..SimOptions::default()
     };
+    // Three runs, timed by wall clock and by this thread's CPU time (Linux schedstat; robust
+    // against other jobs on the machine).
     let t0 = std::time::Instant::now();
-    let n = simulate(&params, &layout, None, tables, &opts).unwrap().len();
-    let dt = t0.elapsed().as_secs_f64();
+    let c0 = thread_cpu();
+    let mut n = 0;
+    for _ in 0..3 {
+        n = simulate(&params, &layout, None, tables, &opts)
+            .unwrap()
+            .len();
+    }
+    let dt = t0.elapsed().as_secs_f64() / 3.0;
+    let cpu = c0.zip(thread_cpu()).map(|(a, b)| (b - a) / 3.0);
     eprintln!(
-        "simulate: 200 m in {dt:.3} s = {:.3} s per km (step {} s, {n} records)",
+        "simulate: 200 m in {dt:.3} s wall = {:.3} s per km; thread CPU {} (step {} s, {n} records)",
         dt * 5.0,
+        cpu.map_or("n/a".into(), |c| format!("{c:.3} s = {:.3} s per km", c * 5.0)),
         opts.step
     );
     let mut g = c.benchmark_group("simulate");
     g.sample_size(10);
     g.bench_function("coach_200m_R300_65kmh", |bch| {
-        bch.iter(|| simulate(&params, &layout, None, tables, &opts).unwrap().len())
+        bch.iter(|| {
+            simulate(&params, &layout, None, tables, &opts)
+                .unwrap()
+                .len()
+        })
     });
     g.finish();
 }

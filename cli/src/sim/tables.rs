@@ -500,6 +500,9 @@ pub struct LoadSplit {
     pub loads: [f64; STATE_POINTS],
     /// Number of entries of `loads` in use (= number of points of the wheel state).
     pub n: usize,
+    /// `N_i^{1/3}` of every load (exact by-product of the split: `N^{1/3} = √(d/δ1)`), for the
+    /// Hertz semi-axes `a = a1 N^{1/3}`.
+    pub load_cbrt: [f64; STATE_POINTS],
 }
 
 impl LoadSplit {
@@ -536,6 +539,14 @@ pub fn split_load(wheel: &WheelState, total: f64, basis: LoadBasis) -> Result<Lo
         basis,
         &mut out.loads[..n],
     )?;
+    for i in 0..n {
+        let d = (out.approach - gaps[i]) * cosg[i];
+        out.load_cbrt[i] = if d > 0.0 && out.loads[i] > 0.0 {
+            math::sqrt(d / d1[i])
+        } else {
+            0.0
+        };
+    }
     Ok(out)
 }
 
@@ -800,12 +811,20 @@ pub struct CreepPatch {
     out_of_range: bool,
 }
 
+/// `(ln g_min, 1/(ln g_max − ln g_min))`.
+fn ln_range(g: &CreepGrid) -> (f64, f64) {
+    let l0 = math::ln(g.g_min);
+    (l0, 1.0 / (math::ln(g.g_max) - l0))
+}
+
 /// Creep forces tabulated with FASTSIM in Kalker's normalisation (module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CreepTable {
     grid: CreepGrid,
     /// FASTSIM grid used for the build (NX, NY).
     resolution: (usize, usize),
+    /// `(ln g_min, 1/(ln g_max − ln g_min))` of the grid (cached for the lookups).
+    ln_g: (f64, f64),
     /// `[Fx/(μN), Fy/(μN), Mz/(μNc)]` per node, index `((ig·n_t + it)·n_α + ia)·n_β + ib`.
     data: Vec<[f32; 3]>,
 }
@@ -878,6 +897,7 @@ impl CreepTable {
         Ok(Self {
             grid: *grid,
             resolution: (NX, NY),
+            ln_g: ln_range(grid),
             data,
         })
     }
@@ -948,14 +968,15 @@ impl CreepTable {
         let gr = &self.grid;
         let out_of_range = !(g >= gr.g_min && g <= gr.g_max);
         let g = g.clamp(gr.g_min, gr.g_max);
-        let lg = (math::ln(g) - math::ln(gr.g_min)) / (math::ln(gr.g_max) - math::ln(gr.g_min));
+        let lg = (math::ln(g) - self.ln_g.0) * self.ln_g.1;
         let (ig, lgf) = Self::frac(lg, gr.n_g);
         (ig, lgf, gr.spin_scale(g), out_of_range)
     }
 
     fn frac(x: f64, n: usize) -> (usize, f64) {
         let f = (x * (n - 1) as f64).clamp(0.0, (n - 1) as f64);
-        let i = (math::floor(f) as usize).min(n - 2);
+        // f ≥ 0 (NaN gives 0): truncation is the floor.
+        let i = (f as usize).min(n - 2);
         (i, f - i as f64)
     }
 
@@ -1221,6 +1242,7 @@ impl CreepTable {
             })
             .collect();
         Ok(Self {
+            ln_g: ln_range(&grid),
             grid,
             resolution: (u[4], u[5]),
             data,

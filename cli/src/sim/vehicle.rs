@@ -500,9 +500,8 @@ impl<'a> Vehicle<'a> {
                 );
             }
             let split = split_load(ws, q, LoadBasis::Vertical)?;
-            for (pt, &n) in ws.points().iter().zip(split.loads()) {
+            for ((pt, &n), &c3) in ws.points().iter().zip(split.loads()).zip(&split.load_cbrt) {
                 if n > 0.0 {
-                    let c3 = math::cbrt(n);
                     if let Some(slot) = list.get_mut(cnt) {
                         *slot = (k, *pt, n, pt.hertz_a1 * c3, pt.hertz_b1 * c3);
                         cnt += 1;
