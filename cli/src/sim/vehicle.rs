@@ -50,10 +50,21 @@ use wearcore::math;
 use super::tables::{
     split_load, ContactTable, CreepPatch, CreepTable, LoadBasis, TablePoint, STATE_POINTS,
 };
-use super::track::{Irregularity, TrackLayout, GRAVITY};
+use super::track::{Irregularity, TrackFlexibility, TrackLayout, GRAVITY};
 
-/// Number of degrees of freedom.
+/// Number of lateral vehicle degrees of freedom (the state of [`Vehicle::generalized_forces`]
+/// and of the quasi-static oracle).
 pub const NDOF: usize = 15;
+/// Number of additional degrees of freedom of the time integration (track flexibility and the
+/// vertical model): rail lateral \[0..4\], track-piece lateral \[4..8\], rail vertical \[8..12\] per
+/// wheelset; bogie bounce \[12, 13\], bogie pitch \[14, 15\], car-body bounce \[16\] and pitch
+/// \[17\]. Their index in the full position vector is `NDOF + i`.
+pub const NEXTRA: usize = 18;
+/// Positions of the full model (`NDOF + NEXTRA`).
+pub const NQ: usize = NDOF + NEXTRA;
+/// Track coordinate step of the central differences of the vertical level (slope and
+/// curvature, for the wheelset's vertical velocity and acceleration) \[m\].
+pub const LEVEL_DIFF_STEP: f64 = 0.25;
 /// Default integration step \[s\] (classical RK4).
 pub const DEFAULT_STEP: f64 = 2e-3;
 /// Speed-proportional cap of the step \[s²/m\]: the step used is at most `STEP_PER_SPEED · V`
@@ -87,6 +98,97 @@ pub struct Inertias {
     pub bogie_yaw: f64,
     /// Wheelset yaw.
     pub wheelset_yaw: f64,
+    /// Car body pitch (about y; vertical model). Default 1.97e6 (reference.md §10, Manchester
+    /// benchmark vehicle 1).
+    #[serde(default = "default_car_body_pitch")]
+    pub car_body_pitch: f64,
+    /// Bogie frame pitch (vertical model). Default 1476 (reference.md §10, benchmark bogie).
+    #[serde(default = "default_bogie_pitch")]
+    pub bogie_pitch: f64,
+}
+
+fn default_car_body_pitch() -> f64 {
+    1.97e6
+}
+fn default_bogie_pitch() -> f64 {
+    1476.0
+}
+
+/// Track flexibility of the model (section `[track]`, optional; docs/simulation.md "Track
+/// flexibility"). GENSYS-style moving track pieces, one under every wheelset: the two rails move
+/// together laterally (`y_r`, mass `rail_lateral_mass`) on the rail–track springs/dampers
+/// (`kyrt`, `cyrt` per rail, two in parallel) to a track piece (`y_t`, mass `track_mass`) on the
+/// track–ground spring/damper (`kytg`, `cytg`); vertically the rails (`z_r`, mass
+/// `rail_vertical_mass`, carrying the wheelset) sit on `kzrt`, `czrt` per rail to a fixed base.
+/// An absent section or infinite stiffnesses mean a rigid track (the default).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackParams {
+    /// Rail–track lateral stiffness per rail \[N/m\] (`inf` = rigid).
+    pub kyrt: f64,
+    /// Rail–track lateral damping per rail \[N·s/m\].
+    pub cyrt: f64,
+    /// Rail–track vertical stiffness per rail \[N/m\] (`inf` = rigid).
+    pub kzrt: f64,
+    /// Rail–track vertical damping per rail \[N·s/m\].
+    pub czrt: f64,
+    /// Track–ground lateral stiffness per track piece \[N/m\] (`inf` = rigid).
+    pub kytg: f64,
+    /// Track–ground lateral damping per track piece \[N·s/m\].
+    pub cytg: f64,
+    /// Lateral mass of the two rails moving with one wheelset \[kg\].
+    pub rail_lateral_mass: f64,
+    /// Lateral mass of one track piece (sleepers, ballast share) \[kg\].
+    pub track_mass: f64,
+    /// Vertical mass of the two rails under one wheelset \[kg\] (moves with the wheelset).
+    pub rail_vertical_mass: f64,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        let r = TrackFlexibility::rigid();
+        Self {
+            kyrt: r.kyrt,
+            cyrt: r.cyrt,
+            kzrt: r.kzrt,
+            czrt: r.czrt,
+            kytg: r.kytg,
+            cytg: r.cytg,
+            rail_lateral_mass: 200.0,
+            track_mass: 1000.0,
+            rail_vertical_mass: 200.0,
+        }
+    }
+}
+
+impl TrackParams {
+    /// The spring–damper parameters.
+    pub fn flexibility(&self) -> TrackFlexibility {
+        TrackFlexibility {
+            kyrt: self.kyrt,
+            cyrt: self.cyrt,
+            kzrt: self.kzrt,
+            czrt: self.czrt,
+            kytg: self.kytg,
+            cytg: self.cytg,
+        }
+    }
+
+    /// Track lateral degrees of freedom active (`kyrt` and `kytg` finite).
+    pub fn lateral_flexible(&self) -> bool {
+        self.kyrt.is_finite()
+    }
+
+    /// Rail vertical degrees of freedom active (`kzrt` finite).
+    pub fn vertical_flexible(&self) -> bool {
+        self.kzrt.is_finite()
+    }
+
+    /// Static lateral rail deflection per newton of lateral wheelset force on the rails
+    /// (series springs `1/(2 kyrt) + 1/kytg`) \[m/N\].
+    pub fn lateral_compliance(&self) -> f64 {
+        1.0 / (2.0 * self.kyrt) + 1.0 / self.kytg
+    }
 }
 
 /// Primary suspension, per axle box (two per wheelset).
@@ -167,6 +269,9 @@ pub struct VehicleParams {
     pub secondary: Secondary,
     /// Dimensions.
     pub geometry: Dimensions,
+    /// Track flexibility (optional section; default rigid).
+    #[serde(default)]
+    pub track: TrackParams,
 }
 
 impl VehicleParams {
@@ -215,6 +320,18 @@ impl VehicleParams {
         pos("inertia.car_body_yaw", i.car_body_yaw)?;
         pos("inertia.bogie_yaw", i.bogie_yaw)?;
         pos("inertia.wheelset_yaw", i.wheelset_yaw)?;
+        pos("inertia.car_body_pitch", i.car_body_pitch)?;
+        pos("inertia.bogie_pitch", i.bogie_pitch)?;
+        let t = &self.track;
+        t.flexibility()
+            .validate()
+            .map_err(|e| anyhow::anyhow!("`track.{e}"))?;
+        if t.kyrt.is_finite() != t.kytg.is_finite() {
+            bail!("`track.kyrt` and `track.kytg` must both be finite (flexible) or both infinite");
+        }
+        pos("track.rail_lateral_mass", t.rail_lateral_mass)?;
+        pos("track.track_mass", t.track_mass)?;
+        pos("track.rail_vertical_mass", t.rail_vertical_mass)?;
         pos("primary.kx", p.kx)?;
         pos("primary.ky", p.ky)?;
         pos("primary.kz", p.kz)?;
@@ -285,6 +402,9 @@ pub struct SimOptions {
     pub end: Option<f64>,
     /// Running distance between samples \[m\] (default: one wheel revolution `2π r0`).
     pub sample_spacing: Option<f64>,
+    /// Initial lateral displacement of the wheelsets 1…4 \[m\] (default 0; a disturbance for
+    /// stability runs, [`critical_speed`]).
+    pub initial_lateral: [f64; 4],
 }
 
 impl Default for SimOptions {
@@ -294,6 +414,7 @@ impl Default for SimOptions {
             start: 0.0,
             end: None,
             sample_spacing: None,
+            initial_lateral: [0.0; 4],
         }
     }
 }
@@ -353,6 +474,20 @@ pub struct WheelsetResult {
     /// Secant slope `dΣrFx/du` of the last free-rolling iteration (`u = r0/r_s − 1`; NaN if
     /// none was taken) \[N·m\].
     pub spin_slope: f64,
+    /// Vertical wheel loads `[left, right]` used for the load split \[N\].
+    pub wheel_loads: [f64; 2],
+    /// Lateral rail displacement under the wheelset (0 on rigid track) \[m\].
+    pub rail_y: f64,
+}
+
+/// Track and vertical state seen by one wheelset's contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct RailState {
+    /// Lateral rail displacement and velocity.
+    y: f64,
+    vy: f64,
+    /// Dynamic part of the wheelset's vertical load (both wheels) \[N\].
+    load: f64,
 }
 
 /// The assembled model: parameters, track, tables. See the module docs.
@@ -365,6 +500,10 @@ pub struct Vehicle<'a> {
     /// Longitudinal offsets: wheelsets 0..4, bogies 4..6, car body 6.
     x: [f64; 7],
     mass: [f64; NDOF],
+    /// Generalised masses of the extra DOFs (rail vertical: rail + wheelset).
+    xmass: [f64; NEXTRA],
+    /// Extra DOFs that are frozen (rigid track).
+    frozen: [bool; NEXTRA],
     wheel_load: f64,
     mass_height: f64,
 }
@@ -397,6 +536,23 @@ impl<'a> Vehicle<'a> {
         mass[12] = m.car_body;
         mass[13] = i.car_body_yaw;
         mass[14] = i.car_body_roll;
+        let t = &params.track;
+        let mut xmass = [0.0; NEXTRA];
+        let mut frozen = [false; NEXTRA];
+        for w in 0..4 {
+            xmass[w] = t.rail_lateral_mass;
+            xmass[4 + w] = t.track_mass;
+            xmass[8 + w] = t.rail_vertical_mass + m.wheelset;
+            frozen[w] = !t.lateral_flexible();
+            frozen[4 + w] = !t.lateral_flexible();
+            frozen[8 + w] = !t.vertical_flexible();
+        }
+        xmass[12] = m.bogie;
+        xmass[13] = m.bogie;
+        xmass[14] = i.bogie_pitch;
+        xmass[15] = i.bogie_pitch;
+        xmass[16] = m.car_body;
+        xmass[17] = i.car_body_pitch;
         let g = &params.geometry;
         Ok(Self {
             params: params.clone(),
@@ -405,6 +561,8 @@ impl<'a> Vehicle<'a> {
             tables,
             x: offsets(params),
             mass,
+            xmass,
+            frozen,
             wheel_load: params.total_mass() * GRAVITY / 8.0,
             mass_height: m.car_body * g.car_body_cog_height
                 + 2.0 * m.bogie * g.bogie_cog_height
@@ -449,6 +607,40 @@ impl<'a> Vehicle<'a> {
         self.irregularity.map_or(0.0, |r| r.at(s).0)
     }
 
+    /// Vertical level at `s`, its slope and curvature along the track (central differences
+    /// with [`LEVEL_DIFF_STEP`]); zeros without irregularity.
+    fn level(&self, s: f64) -> (f64, f64, f64) {
+        match self.irregularity {
+            None => (0.0, 0.0, 0.0),
+            Some(r) => {
+                let d = LEVEL_DIFF_STEP;
+                let (z0, zm, zp) = (r.at(s).1, r.at(s - d).1, r.at(s + d).1);
+                (z0, (zp - zm) / (2.0 * d), (zp - 2.0 * z0 + zm) / (d * d))
+            }
+        }
+    }
+
+    /// Largest step \[s\] for which the explicit RK4 integration of the track DOFs is safely
+    /// stable (`1/ω_max` of the stiffest track mode: `|λh| ≤ 1` against RK4's limit 2.8);
+    /// infinite on rigid track.
+    pub fn track_step_limit(&self) -> f64 {
+        let t = &self.params.track;
+        let pr = &self.params.primary;
+        let mut w2 = 0.0_f64;
+        if t.lateral_flexible() {
+            w2 = w2.max(2.0 * t.kyrt / t.rail_lateral_mass);
+            w2 = w2.max((2.0 * t.kyrt + t.kytg) / t.track_mass);
+        }
+        if t.vertical_flexible() {
+            w2 = w2.max((2.0 * t.kzrt + 2.0 * pr.kz) / self.xmass[8]);
+        }
+        if w2 > 0.0 {
+            1.0 / math::sqrt(w2)
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// Wheel–rail forces of wheelset `w` at track coordinate `s` with lateral displacement `y`,
     /// yaw `psi` and their rates.
     pub fn wheelset_contact(
@@ -459,7 +651,7 @@ impl<'a> Vehicle<'a> {
         dy: f64,
         dpsi: f64,
     ) -> Result<WheelsetResult> {
-        self.wheelset_contact_from(s, y, psi, dy, dpsi, None)
+        self.wheelset_contact_from(s, y, psi, dy, dpsi, RailState::default(), None)
     }
 
     /// [`Self::wheelset_contact`] with the free-rolling iteration started at `hint` =
@@ -472,6 +664,7 @@ impl<'a> Vehicle<'a> {
         psi: f64,
         dy: f64,
         dpsi: f64,
+        rail: RailState,
         hint: Option<(f64, f64)>,
     ) -> Result<WheelsetResult> {
         let p = &self.params;
@@ -481,10 +674,13 @@ impl<'a> Vehicle<'a> {
         let r0 = p.geometry.nominal_radius;
         let b0 = p.geometry.contact_semi_spacing;
         let dq = au * self.mass_height / (8.0 * b0);
-        let state = self.tables.contact.lookup(y - self.alignment(s));
+        let state = self.tables.contact.lookup(y - rail.y - self.alignment(s));
+        // Lateral creepage relative to the (moving) rails.
+        let dy = dy - rail.vy;
         let mut out = WheelsetResult {
             s,
             out_of_range: state.out_of_range,
+            rail_y: rail.y,
             ..WheelsetResult::default()
         };
         // Loaded contacts of both wheels: (wheel, point, load, a, b).
@@ -492,13 +688,14 @@ impl<'a> Vehicle<'a> {
         let mut cnt = 0;
         for (k, ws) in state.wheels.iter().enumerate() {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
-            let q = self.wheel_load - sigma * dq;
+            let q = self.wheel_load - sigma * dq + 0.5 * rail.load;
             if q <= 0.0 {
                 bail!(
-                    "wheel {} unloaded (quasi-static load transfer exceeds the static load) at s = {s:.3} m",
+                    "wheel {} unloaded (load transfer or dynamic unloading exceeds the static load) at s = {s:.3} m",
                     if k == 0 { "left" } else { "right" }
                 );
             }
+            out.wheel_loads[k] = q;
             let split = split_load(ws, q, LoadBasis::Vertical)?;
             for ((pt, &n), &c3) in ws.points().iter().zip(split.loads()).zip(&split.load_cbrt) {
                 if n > 0.0 {
@@ -696,23 +893,82 @@ impl<'a> Vehicle<'a> {
         v: &[f64; NDOF],
         contacts: Option<&mut [WheelsetResult; 4]>,
     ) -> Result<[f64; NDOF]> {
-        self.forces_with_hints(s_c, q, v, contacts, None)
+        let qa: [f64; NQ] = core::array::from_fn(|i| if i < NDOF { q[i] } else { 0.0 });
+        let va: [f64; NQ] = core::array::from_fn(|i| if i < NDOF { v[i] } else { 0.0 });
+        let f = self.forces_full(s_c, &qa, &va, contacts, None)?;
+        Ok(core::array::from_fn(|i| f[i]))
     }
 
-    /// [`Self::generalized_forces`] with warm starts of the free-rolling iteration: `hints[w]`
-    /// holds `(u, slope)` of wheelset `w` (NaN `u` = none) and is updated.
-    fn forces_with_hints(
+    /// Generalised forces of the full model (`NQ` positions `q` and velocities `v`: the lateral
+    /// vehicle DOFs followed by the extra DOFs of [`NEXTRA`]); frozen extra DOFs (rigid track)
+    /// get zero force.
+    pub fn full_forces(
         &self,
         s_c: f64,
-        q: &[f64; NDOF],
-        v: &[f64; NDOF],
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        contacts: Option<&mut [WheelsetResult; 4]>,
+    ) -> Result<[f64; NQ]> {
+        self.forces_full(s_c, q, v, contacts, None)
+    }
+
+    /// [`Self::full_forces`]; `hints[w]` holds `(u, slope)` of the free-rolling iteration of
+    /// wheelset `w` (NaN `u` = none; warm start) and is updated.
+    fn forces_full(
+        &self,
+        s_c: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
         mut contacts: Option<&mut [WheelsetResult; 4]>,
         mut hints: Option<&mut [(f64, f64); 4]>,
-    ) -> Result<[f64; NDOF]> {
+    ) -> Result<[f64; NQ]> {
         let p = &self.params;
         let speed = self.layout.speed();
-        let mut f = [0.0; NDOF];
+        let mut f = [0.0; NQ];
         let s: [f64; 7] = core::array::from_fn(|i| s_c + self.x[i]);
+        // Vertical model (before the wheel–rail forces, which need the dynamic loads).
+        let (e, ev) = (NDOF, NDOF);
+        let tr = &p.track;
+        let pr = &p.primary;
+        let se = &p.secondary;
+        let mut rail = [RailState::default(); 4];
+        for w in 0..4 {
+            let b = w / 2;
+            let xr = self.x[w] - self.x[4 + b];
+            let (zl, zl1, zl2) = self.level(s[w]);
+            let (zr, vzr) = (q[e + 8 + w], v[ev + 8 + w]);
+            let (zw, vzw) = (zl + zr, speed * zl1 + vzr);
+            // Primary compression (wheelset up relative to the bogie point above it; pitch
+            // θ positive about +y lowers the front: z(x) = z_b − θ x).
+            let comp = zw - (q[e + 12 + b] - q[e + 14 + b] * xr);
+            let vcomp = vzw - (v[ev + 12 + b] - v[ev + 14 + b] * xr);
+            let pf = 2.0 * pr.kz * comp + 2.0 * pr.cz * vcomp;
+            f[e + 12 + b] += pf;
+            f[e + 14 + b] -= xr * pf;
+            // Rail (+ wheelset) vertical body; the level's acceleration V² z'' drives the
+            // wheelset's inertia.
+            let acc_l = speed * speed * zl2;
+            let mut acc_r = 0.0;
+            if !self.frozen[8 + w] {
+                let fr = -p.mass.wheelset * acc_l - pf - 2.0 * tr.kzrt * zr - 2.0 * tr.czrt * vzr;
+                f[e + 8 + w] = fr;
+                acc_r = fr / self.xmass[8 + w];
+            }
+            rail[w].load = p.mass.wheelset * (acc_l + acc_r) + pf;
+            if !self.frozen[w] {
+                rail[w].y = q[e + w];
+                rail[w].vy = v[ev + w];
+            }
+        }
+        for b in 0..2 {
+            let xb = self.x[4 + b];
+            let comp = q[e + 12 + b] - (q[e + 16] - q[e + 17] * xb);
+            let vcomp = v[ev + 12 + b] - (v[ev + 16] - v[ev + 17] * xb);
+            let ps = 2.0 * se.kz * comp + 2.0 * se.cz * vcomp;
+            f[e + 12 + b] -= ps;
+            f[e + 16] += ps;
+            f[e + 17] -= xb * ps;
+        }
         let head: [f64; 7] = core::array::from_fn(|i| self.layout.heading(s[i]));
         let kap: [f64; 7] = core::array::from_fn(|i| self.layout.curvature(s[i]));
         let au: [f64; 7] =
@@ -734,6 +990,7 @@ impl<'a> Vehicle<'a> {
                 q[2 * w + 1],
                 v[2 * w],
                 v[2 * w + 1],
+                rail[w],
                 hint,
             )?;
             if let Some(h) = hints.as_deref_mut() {
@@ -751,11 +1008,21 @@ impl<'a> Vehicle<'a> {
                      lies outside the contact table (flange climbing, or an unstable step)",
                     w + 1,
                     s[w],
-                    (q[2 * w] - self.alignment(s[w])) * 1e3
+                    (q[2 * w] - rail[w].y - self.alignment(s[w])) * 1e3
                 );
             }
             f[2 * w] += r.force_y;
             f[2 * w + 1] += r.moment_z;
+            // Flexible track: the wheel–rail lateral force acts on the rails with opposite sign;
+            // rails on the track piece (two rail–track spring/dampers in parallel), track piece on
+            // the ground.
+            if !self.frozen[w] {
+                let (yr, yt) = (q[e + w], q[e + 4 + w]);
+                let (vr, vt) = (v[ev + w], v[ev + 4 + w]);
+                let frt = 2.0 * tr.kyrt * (yr - yt) + 2.0 * tr.cyrt * (vr - vt);
+                f[e + w] += -r.force_y - frt;
+                f[e + 4 + w] += frt - tr.kytg * yt - tr.cytg * vt;
+            }
             if let Some(c) = contacts.as_deref_mut() {
                 c[w] = r;
             }
@@ -818,16 +1085,22 @@ impl<'a> Vehicle<'a> {
     fn derivative(
         &self,
         s_c: f64,
-        x: &[f64; 2 * NDOF],
+        x: &[f64; 2 * NQ],
         hints: &mut [(f64, f64); 4],
-    ) -> Result<[f64; 2 * NDOF]> {
-        let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
-        let v: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
-        let f = self.forces_with_hints(s_c, &q, &v, None, Some(hints))?;
-        let mut d = [0.0; 2 * NDOF];
+    ) -> Result<[f64; 2 * NQ]> {
+        let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
+        let v: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
+        let f = self.forces_full(s_c, &q, &v, None, Some(hints))?;
+        let mut d = [0.0; 2 * NQ];
         for i in 0..NDOF {
             d[i] = v[i];
-            d[NDOF + i] = f[i] / self.mass[i];
+            d[NQ + i] = f[i] / self.mass[i];
+        }
+        for i in 0..NEXTRA {
+            if !self.frozen[i] {
+                d[NDOF + i] = v[NDOF + i];
+                d[NQ + NDOF + i] = f[NDOF + i] / self.xmass[i];
+            }
         }
         Ok(d)
     }
@@ -878,6 +1151,10 @@ pub struct SampleRecord {
     pub contact: usize,
     /// Contact state and forces.
     pub result: ContactResult,
+    /// Vertical load of this wheel (static + load transfer + dynamic) \[N\].
+    pub wheel_load: f64,
+    /// Lateral rail displacement under this wheelset (0 on rigid track) \[m\].
+    pub rail_y: f64,
 }
 
 /// CSV header of [`write_csv`] (units in the names; patch frame: x rolling, y toward the wheel's
@@ -921,7 +1198,7 @@ fn push_records(
     out: &mut Vec<SampleRecord>,
     distance: f64,
     time: f64,
-    q: &[f64; NDOF],
+    q: &[f64; 2 * NQ],
     contacts: &[WheelsetResult; 4],
 ) {
     for (w, ws) in contacts.iter().enumerate() {
@@ -936,6 +1213,8 @@ fn push_records(
                     yaw: q[2 * w + 1],
                     contact: i,
                     result: *c,
+                    wheel_load: ws.wheel_loads[k],
+                    rail_y: ws.rail_y,
                 });
             }
         }
@@ -975,7 +1254,14 @@ pub fn simulate(
     let per_sample = (math::ceil(spacing / (v * h)) as u64).max(1);
     let h = spacing / (v * per_sample as f64);
     let steps = math::ceil(length / (v * h) - 1e-9) as u64;
-    let mut x = [0.0; 2 * NDOF];
+    let mut x = [0.0; 2 * NQ];
+    for (w, &y0) in opts.initial_lateral.iter().enumerate() {
+        if !y0.is_finite() {
+            bail!("initial lateral displacement must be finite");
+        }
+        x[2 * w] = y0;
+    }
+    let h = h.min(veh.track_step_limit());
     let mut out = Vec::new();
     let mut contacts = [WheelsetResult::default(); 4];
     let mut hints = [(f64::NAN, f64::NAN); 4];
@@ -984,10 +1270,10 @@ pub fn simulate(
         let dist = v * t;
         let s_c = opts.start + dist;
         if n % per_sample == 0 {
-            let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
-            let vv: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
-            veh.generalized_forces(s_c, &q, &vv, Some(&mut contacts))?;
-            push_records(&mut out, dist, t, &q, &contacts);
+            let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
+            let vv: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
+            veh.forces_full(s_c, &q, &vv, Some(&mut contacts), None)?;
+            push_records(&mut out, dist, t, &x, &contacts);
         }
         if n == steps {
             break;
@@ -997,7 +1283,7 @@ pub fn simulate(
         let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1), &mut hints)?;
         let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2), &mut hints)?;
         let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3), &mut hints)?;
-        for i in 0..2 * NDOF {
+        for i in 0..2 * NQ {
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         if x.iter().any(|e| !e.is_finite()) {
@@ -1012,7 +1298,7 @@ fn r0_over(r0: f64, r_s: f64) -> f64 {
     r0 / r_s - 1.0
 }
 
-fn axpy(x: &[f64; 2 * NDOF], a: f64, d: &[f64; 2 * NDOF]) -> [f64; 2 * NDOF] {
+fn axpy(x: &[f64; 2 * NQ], a: f64, d: &[f64; 2 * NQ]) -> [f64; 2 * NQ] {
     core::array::from_fn(|i| x[i] + a * d[i])
 }
 
