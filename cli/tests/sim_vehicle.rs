@@ -439,3 +439,95 @@ fn step_scan() {
         }
     }
 }
+
+/// Coach with a flexible track: the default `TrackFlexibility` values in a `[track]` section.
+fn flexible_coach() -> VehicleParams {
+    let text = std::fs::read_to_string(fixture("vehicles/coach.toml")).unwrap();
+    let text = format!(
+        "{text}\n[track]\nkyrt = 43.0e6\ncyrt = 240.0e3\nkzrt = 1200.0e6\nczrt = 250.0e3\n\
+         kytg = 37.7e6\ncytg = 120.0e3\n"
+    );
+    VehicleParams::from_toml_str(&text, "flexible coach").unwrap()
+}
+
+/// Lateral wheel–rail force on wheelset `w` (track frame) summed over its contact records of one
+/// sample: `−σ N sin γ + σ Fy cos γ` (docs/simulation.md, "Forces on the wheelset").
+fn wheelset_force(recs: &[&SampleRecord]) -> f64 {
+    recs.iter()
+        .map(|r| {
+            let sigma = if r.wheel.ends_with('L') { 1.0 } else { -1.0 };
+            let c = &r.result;
+            -sigma * c.normal * c.angle.sin() + sigma * c.force[1] * c.angle.cos()
+        })
+        .sum()
+}
+
+/// Flexible track (docs/simulation.md, "Track flexibility"): in the steady curve the lateral rail
+/// displacement under every wheelset equals the lateral force the wheelset puts on the rails times
+/// the series compliance `1/(2 kyrt) + 1/kytg` (two rails in parallel on the track piece, track
+/// piece on the ground) — closed form, compared on the means over the steady window (the inertia
+/// and damper terms average out); the flanging leading wheelset pushes its outer rail out.
+#[test]
+fn flexible_track_deflects_by_force_over_series_stiffness() {
+    let params = flexible_coach();
+    assert!(params.track.lateral_flexible() && params.track.vertical_flexible());
+    let compliance = 1.0 / (2.0 * 43.0e6) + 1.0 / 37.7e6;
+    assert!((params.track.lateral_compliance() - compliance).abs() < 1e-20);
+    let layout = curve_layout();
+    let b = layout.boundaries();
+    let opts = SimOptions {
+        end: Some(b[2] - 12.0),
+        ..SimOptions::default()
+    };
+    let recs = simulate(&params, &layout, None, tables(), &opts).unwrap();
+    let (from, to) = curve_run().window;
+    let rigid = &curve_run().records;
+    let mut worst = 0.0_f64;
+    for w in 1..=4 {
+        let mut samples: Vec<(f64, f64, f64)> = Vec::new(); // (force on rails, rail y, eta)
+        let mut dists: Vec<f64> = recs
+            .iter()
+            .filter(|r| (from..=to).contains(&r.distance))
+            .map(|r| r.distance)
+            .collect();
+        dists.dedup();
+        for d in dists {
+            let sel: Vec<&SampleRecord> = recs
+                .iter()
+                .filter(|r| r.distance == d && r.wheel.starts_with(&w.to_string()))
+                .collect();
+            samples.push((-wheelset_force(&sel), sel[0].rail_y, sel[0].eta));
+        }
+        let n = samples.len() as f64;
+        let f_mean = samples.iter().map(|s| s.0).sum::<f64>() / n;
+        let y_mean = samples.iter().map(|s| s.1).sum::<f64>() / n;
+        let eta_mean = samples.iter().map(|s| s.2).sum::<f64>() / n;
+        let (rigid_eta, _) = mean_over(rigid, &format!("{w}L"), 0.0, from, to);
+        let expect = f_mean * compliance;
+        let rel = (y_mean - expect).abs() / expect.abs();
+        worst = worst.max(rel);
+        eprintln!(
+            "flexible track, wheelset {w}: force on rails {f_mean:.0} N, rail y {:.4} mm \
+             (F/k {:.4} mm, {:.2} %), eta {:.4} mm (rigid {:.4} mm)",
+            y_mean * 1e3,
+            expect * 1e3,
+            rel * 100.0,
+            eta_mean * 1e3,
+            rigid_eta * 1e3
+        );
+        assert!(rel < 0.01, "wheelset {w}: {y_mean} vs {expect}");
+        if w == 1 {
+            // The outer rail gives way under the flanging leading wheelset: it runs further out.
+            assert!(
+                y_mean < -0.1e-3 && eta_mean < rigid_eta,
+                "{y_mean} {eta_mean}"
+            );
+        }
+    }
+    eprintln!(
+        "flexible track: largest deviation from F/k {:.3} %",
+        worst * 100.0
+    );
+    // The rigid-track run has no rail displacement.
+    assert!(rigid.iter().all(|r| r.rail_y == 0.0));
+}

@@ -483,9 +483,8 @@ pub struct WheelsetResult {
 /// Track and vertical state seen by one wheelset's contact.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct RailState {
-    /// Lateral rail displacement and velocity.
+    /// Lateral rail displacement.
     y: f64,
-    vy: f64,
     /// Dynamic part of the wheelset's vertical load (both wheels) \[N\].
     load: f64,
 }
@@ -675,8 +674,9 @@ impl<'a> Vehicle<'a> {
         let b0 = p.geometry.contact_semi_spacing;
         let dq = au * self.mass_height / (8.0 * b0);
         let state = self.tables.contact.lookup(y - rail.y - self.alignment(s));
-        // Lateral creepage relative to the (moving) rails.
-        let dy = dy - rail.vy;
+        // The lateral creepage refers to the nominal track: the rail's lateral velocity is not
+        // subtracted (with the light rail body the creep damping 2 f22/(V m_r) would be a mode of
+        // ≈ 5000 /s, far beyond the explicit step; docs/simulation.md "Track flexibility").
         let mut out = WheelsetResult {
             s,
             out_of_range: state.out_of_range,
@@ -957,7 +957,6 @@ impl<'a> Vehicle<'a> {
             rail[w].load = p.mass.wheelset * (acc_l + acc_r) + pf;
             if !self.frozen[w] {
                 rail[w].y = q[e + w];
-                rail[w].vy = v[ev + w];
             }
         }
         for b in 0..2 {
@@ -1250,7 +1249,7 @@ pub fn simulate(
     let length = end - opts.start;
     // Steps per sample: the step is reduced (never enlarged) so that every sample falls exactly
     // on a step boundary (no timing offset between the sample distance and the state).
-    let h = h.min(STEP_PER_SPEED * v);
+    let h = h.min(STEP_PER_SPEED * v).min(veh.track_step_limit());
     let per_sample = (math::ceil(spacing / (v * h)) as u64).max(1);
     let h = spacing / (v * per_sample as f64);
     let steps = math::ceil(length / (v * h) - 1e-9) as u64;
@@ -1261,7 +1260,6 @@ pub fn simulate(
         }
         x[2 * w] = y0;
     }
-    let h = h.min(veh.track_step_limit());
     let mut out = Vec::new();
     let mut contacts = [WheelsetResult::default(); 4];
     let mut hints = [(f64::NAN, f64::NAN); 4];
