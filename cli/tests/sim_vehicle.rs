@@ -531,3 +531,191 @@ fn flexible_track_deflects_by_force_over_series_stiffness() {
     // The rigid-track run has no rail displacement.
     assert!(rigid.iter().all(|r| r.rail_y == 0.0));
 }
+
+/// Complex number helpers for the frequency-domain oracle.
+type C = (f64, f64);
+fn cmul(a: C, b: C) -> C {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+fn cdiv(a: C, b: C) -> C {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+fn csub(a: C, b: C) -> C {
+    (a.0 - b.0, a.1 - b.1)
+}
+fn cabs(a: C) -> f64 {
+    a.0.hypot(a.1)
+}
+
+/// Steady harmonic response of the vertical model (independent frequency-domain solution, no time
+/// stepping): bogie bounce/pitch (2 × 2) and car-body bounce/pitch on the primary and secondary
+/// vertical spring–dampers, rigid track, wheelsets following the level `z = A sin(k s)` at speed
+/// `V` (ω = kV). Returns the complex amplitude of the dynamic wheel load of every wheel (half the
+/// wheelset's `m_w (−ω²) Z_w + P_w`).
+fn vertical_oracle(p: &VehicleParams, amp: f64, wavelength: f64, speed: f64) -> [C; 4] {
+    let k = 2.0 * std::f64::consts::PI / wavelength;
+    let om = k * speed;
+    let (l, a) = (p.geometry.bogie_semi_distance, p.geometry.semi_wheelbase);
+    let xw = [l + a, l - a, -l + a, -l - a];
+    let xb = [l, -l];
+    let zw: [C; 4] = std::array::from_fn(|w| (amp * (k * xw[w]).sin(), -amp * (k * xw[w]).cos()));
+    // z(s_c + x) = A sin(ωt + kx) = Im(A e^{ikx} e^{iωt}); use the phasor A e^{ikx} with the
+    // convention value = Re(Z e^{iωt}) of A sin(...) = Re(−i A e^{ikx} e^{iωt}).
+    let kp: C = (2.0 * p.primary.kz, om * 2.0 * p.primary.cz);
+    let ks: C = (2.0 * p.secondary.kz, om * 2.0 * p.secondary.cz);
+    // Unknowns u = [zb1, th1, zb2, th2, zc, thc]; z(x) = z − θ x.
+    let n = 6;
+    let mut m = vec![vec![(0.0, 0.0); n + 1]; n];
+    let add = |m: &mut Vec<Vec<C>>, i: usize, j: usize, v: C| {
+        m[i][j] = (m[i][j].0 + v.0, m[i][j].1 + v.1);
+    };
+    let neg = |v: C| (-v.0, -v.1);
+    let sc = |v: C, s: f64| (v.0 * s, v.1 * s);
+    for b in 0..2 {
+        let (iz, it) = (2 * b, 2 * b + 1);
+        add(&mut m, iz, iz, (-om * om * p.mass.bogie, 0.0));
+        add(&mut m, it, it, (-om * om * p.inertia.bogie_pitch, 0.0));
+        for w in [2 * b, 2 * b + 1] {
+            let xr = xw[w] - xb[b];
+            // P_w = kp (Z_w − zb + θ xr): on the bogie +P (bounce), −xr P (pitch).
+            // Row bounce: −ω² m zb − P = 0 ⇒ −ω² m zb + kp zb − kp xr θ = kp Z_w.
+            add(&mut m, iz, iz, kp);
+            add(&mut m, iz, it, sc(kp, -xr));
+            let r = cmul(kp, zw[w]);
+            m[iz][n] = (m[iz][n].0 + r.0, m[iz][n].1 + r.1);
+            // Row pitch: −ω² I θ + xr P = 0.
+            add(&mut m, it, iz, sc(kp, -xr));
+            add(&mut m, it, it, sc(kp, xr * xr));
+            let r = sc(cmul(kp, zw[w]), -xr);
+            m[it][n] = (m[it][n].0 + r.0, m[it][n].1 + r.1);
+        }
+        // Secondary: P_s = ks (zb − zc + θc xb): bogie −P_s, car +P_s, car pitch −xb P_s.
+        add(&mut m, iz, iz, ks);
+        add(&mut m, iz, 4, neg(ks));
+        add(&mut m, iz, 5, sc(ks, xb[b]));
+        add(&mut m, 4, iz, neg(ks));
+        add(&mut m, 4, 4, ks);
+        add(&mut m, 4, 5, sc(ks, -xb[b]));
+        add(&mut m, 5, iz, sc(ks, xb[b]));
+        add(&mut m, 5, 4, sc(ks, -xb[b]));
+        add(&mut m, 5, 5, sc(ks, xb[b] * xb[b]));
+    }
+    add(&mut m, 4, 4, (-om * om * p.mass.car_body, 0.0));
+    add(&mut m, 5, 5, (-om * om * p.inertia.car_body_pitch, 0.0));
+    // Gaussian elimination (complex, partial pivoting).
+    for c in 0..n {
+        let piv = (c..n)
+            .max_by(|&i, &j| cabs(m[i][c]).total_cmp(&cabs(m[j][c])))
+            .unwrap();
+        m.swap(c, piv);
+        for r in c + 1..n {
+            let f = cdiv(m[r][c], m[c][c]);
+            for j in c..=n {
+                let t = cmul(f, m[c][j]);
+                m[r][j] = csub(m[r][j], t);
+            }
+        }
+    }
+    let mut u = vec![(0.0, 0.0); n];
+    for c in (0..n).rev() {
+        let mut acc = m[c][n];
+        for j in c + 1..n {
+            acc = csub(acc, cmul(m[c][j], u[j]));
+        }
+        u[c] = cdiv(acc, m[c][c]);
+    }
+    std::array::from_fn(|w| {
+        let b = w / 2;
+        let xr = xw[w] - xb[b];
+        let comp = csub(zw[w], csub(u[2 * b], sc(u[2 * b + 1], xr)));
+        let pw = cmul(kp, comp);
+        let inertia = sc(zw[w], -om * om * p.mass.wheelset);
+        sc((inertia.0 + pw.0, inertia.1 + pw.1), 0.5)
+    })
+}
+
+/// Vertical level irregularity (docs/simulation.md, "Vertical model"): a sinusoidal level of
+/// amplitude 2 mm and wavelength 10 m at 108 km/h (3 Hz) on straight, otherwise perfect track
+/// makes every wheel load oscillate with the amplitude and phase of the steady harmonic response
+/// of the primary/secondary spring–damper system (frequency-domain oracle above). The simulated
+/// loads are Fourier-analysed over 10 whole wavelengths after 100 m of settling.
+#[test]
+fn vertical_level_modulates_wheel_loads_like_the_spring_damper() {
+    let params = coach();
+    let (amp, lambda, speed_kmh) = (2e-3, 10.0, 108.0);
+    let v = speed_kmh / 3.6;
+    let tc = TypeCurve::parse(&format!(
+        "radius=straight,speed={speed_kmh},length=200,entry=10,exit=10"
+    ))
+    .unwrap();
+    let layout = TrackLayout::new(&tc).unwrap();
+    let n = 5000;
+    let ds = 0.05;
+    let dist: Vec<f64> = (0..n).map(|i| -30.0 + i as f64 * ds).collect();
+    let vert: Vec<f64> = dist
+        .iter()
+        .map(|&s| amp * (2.0 * std::f64::consts::PI * s / lambda).sin())
+        .collect();
+    let irr = Irregularity::from_samples(dist.clone(), vec![0.0; n], vert).unwrap();
+    let (from, to) = (100.0, 200.0);
+    let opts = SimOptions {
+        end: Some(to),
+        sample_spacing: Some(0.25),
+        ..SimOptions::default()
+    };
+    let recs = simulate(&params, &layout, Some(&irr), tables(), &opts).unwrap();
+    let oracle = vertical_oracle(&params, amp, lambda, v);
+    let q0 = params.total_mass() * 9.81 / 8.0;
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let mut worst = 0.0_f64;
+    for (w, o) in oracle.iter().enumerate() {
+        for side in ["L", "R"] {
+            let name = format!("{}{side}", w + 1);
+            // Fourier coefficients over whole wavelengths of the car-body position (s_c = distance).
+            let sel: Vec<&SampleRecord> = recs
+                .iter()
+                .filter(|r| r.wheel == name && r.contact == 0)
+                .filter(|r| r.distance >= from && r.distance < to - 1e-9)
+                .collect();
+            let m = sel.len() as f64;
+            let (mut re, mut im) = (0.0, 0.0);
+            for r in &sel {
+                let d = r.wheel_load - q0;
+                re += d * (k * r.distance).cos();
+                im += d * (k * r.distance).sin();
+            }
+            // value = a cos(k s) + b sin(k s) = Re(Z e^{iks}) with Z = a − i b.
+            let sim: C = (2.0 * re / m, -2.0 * im / m);
+            let err = cabs(csub(sim, *o)) / cabs(*o);
+            worst = worst.max(err);
+            eprintln!(
+                "vertical level, wheel {name}: load amplitude {:.1} N (oracle {:.1} N), \
+                 phase {:.4} rad (oracle {:.4}), complex error {:.2} %",
+                cabs(sim),
+                cabs(*o),
+                sim.1.atan2(sim.0),
+                o.1.atan2(o.0),
+                err * 100.0
+            );
+            assert!(err < 0.02, "{name}: {sim:?} vs {o:?}");
+        }
+    }
+    eprintln!(
+        "vertical level: largest complex error {:.3} %",
+        worst * 100.0
+    );
+    // Without the vertical level nothing moves vertically: the loads are static.
+    let flat = simulate(
+        &params,
+        &layout,
+        None,
+        tables(),
+        &SimOptions {
+            end: Some(30.0),
+            ..SimOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(flat.iter().all(|r| (r.wheel_load - q0).abs() < 1e-6 * q0));
+}
