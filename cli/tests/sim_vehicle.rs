@@ -553,6 +553,7 @@ fn cabs(a: C) -> f64 {
 /// vertical spring–dampers, rigid track, wheelsets following the level `z = A sin(k s)` at speed
 /// `V` (ω = kV). Returns the complex amplitude of the dynamic wheel load of every wheel (half the
 /// wheelset's `m_w (−ω²) Z_w + P_w`).
+#[allow(clippy::needless_range_loop)]
 fn vertical_oracle(p: &VehicleParams, amp: f64, wavelength: f64, speed: f64) -> [C; 4] {
     let k = 2.0 * std::f64::consts::PI / wavelength;
     let om = k * speed;

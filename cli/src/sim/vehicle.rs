@@ -403,7 +403,7 @@ pub struct SimOptions {
     /// Running distance between samples \[m\] (default: one wheel revolution `2π r0`).
     pub sample_spacing: Option<f64>,
     /// Initial lateral displacement of the wheelsets 1…4 \[m\] (default 0; a disturbance for
-    /// stability runs, [`critical_speed`]).
+    /// stability runs, [`critical_speed`](super::stability::critical_speed)).
     pub initial_lateral: [f64; 4],
 }
 
@@ -479,6 +479,33 @@ pub struct WheelsetResult {
     /// Lateral rail displacement under the wheelset (0 on rigid track) \[m\].
     pub rail_y: f64,
 }
+
+/// Error of a force evaluation whose wheelset left the contact table (flange climbing, or an
+/// unstable step); [`critical_speed`](super::stability::critical_speed) counts it as unstable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfContactTable {
+    /// Wheelset (1-based, leading first).
+    pub wheelset: usize,
+    /// Its track coordinate \[m\].
+    pub s: f64,
+    /// Its lateral displacement relative to the rails \[m\].
+    pub y: f64,
+}
+
+impl std::fmt::Display for OutOfContactTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "wheelset {} at s = {:.3} m: lateral displacement {:.2} mm relative to the rails \
+             lies outside the contact table (flange climbing, or an unstable step)",
+            self.wheelset,
+            self.s,
+            self.y * 1e3
+        )
+    }
+}
+
+impl std::error::Error for OutOfContactTable {}
 
 /// Track and vertical state seen by one wheelset's contact.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -1002,13 +1029,11 @@ impl<'a> Vehicle<'a> {
                 h[w] = (u, sl);
             }
             if r.out_of_range {
-                bail!(
-                    "wheelset {} at s = {:.3} m: lateral displacement {:.2} mm relative to the rails \
-                     lies outside the contact table (flange climbing, or an unstable step)",
-                    w + 1,
-                    s[w],
-                    (q[2 * w] - rail[w].y - self.alignment(s[w])) * 1e3
-                );
+                return Err(anyhow::Error::new(OutOfContactTable {
+                    wheelset: w + 1,
+                    s: s[w],
+                    y: q[2 * w] - rail[w].y - self.alignment(s[w]),
+                }));
             }
             f[2 * w] += r.force_y;
             f[2 * w + 1] += r.moment_z;
