@@ -127,6 +127,35 @@ fn params_parse_and_validation_errors() {
         VehicleParams::from_toml_str(&bad, "x.toml").unwrap_err()
     );
     assert!(e.contains("semi_wheelbase"), "{e}");
+    // Files without the pitch inertias or a [track] section still parse (defaults: benchmark
+    // pitch inertias, rigid track).
+    let old = text
+        .replace("car_body_pitch = 1.97e6", "")
+        .replace("bogie_pitch = 1476.0", "");
+    let o = VehicleParams::from_toml_str(&old, "old.toml").unwrap();
+    assert_eq!(o.inertia.car_body_pitch, 1.97e6);
+    assert_eq!(o.inertia.bogie_pitch, 1476.0);
+    assert!(!o.track.lateral_flexible() && !o.track.vertical_flexible());
+    assert!(o.track.flexibility().is_rigid());
+    // Track section: errors name the key.
+    let e = format!(
+        "{:#}",
+        VehicleParams::from_toml_str(&format!("{text}\n[track]\nkyrt = -1.0\n"), "x.toml")
+            .unwrap_err()
+    );
+    assert!(e.contains("track.kyrt"), "{e}");
+    let e = format!(
+        "{:#}",
+        VehicleParams::from_toml_str(&format!("{text}\n[track]\nkyrt = 43e6\n"), "x.toml")
+            .unwrap_err()
+    );
+    assert!(e.contains("track.kytg"), "{e}");
+    let e = format!(
+        "{:#}",
+        VehicleParams::from_toml_str(&format!("{text}\n[track]\nkyrtt = 1.0\n"), "x.toml")
+            .unwrap_err()
+    );
+    assert!(e.contains("kyrtt"), "{e}");
 }
 
 #[test]
@@ -417,6 +446,21 @@ fn right_curve_mirrors_left_curve() {
 #[test]
 #[ignore]
 fn step_scan() {
+    // Low speed with the default step (capped at STEP_PER_SPEED · V): runs stably.
+    for kmh in [20.0, 40.0] {
+        let tc = TypeCurve::parse(&format!(
+            "radius=300,speed={kmh},cant=0,length=60,entry=10,exit=10"
+        ))
+        .unwrap();
+        let layout = TrackLayout::new(&tc).unwrap();
+        let r = simulate(&coach(), &layout, None, tables(), &SimOptions::default()).unwrap();
+        let ymax = r.iter().map(|r| r.eta.abs()).fold(0.0, f64::max);
+        eprintln!(
+            "{kmh} km/h, default step: {} records, max |y| {:.3} mm",
+            r.len(),
+            ymax * 1e3
+        );
+    }
     let (reference, _) = run_curve(1e-4);
     for h in [2e-4, 5e-4, 1e-3, 2e-3, 3e-3, 4e-3, 5e-3] {
         let layout = curve_layout();

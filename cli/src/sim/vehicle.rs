@@ -325,7 +325,7 @@ impl VehicleParams {
         let t = &self.track;
         t.flexibility()
             .validate()
-            .map_err(|e| anyhow::anyhow!("`track.{e}"))?;
+            .map_err(|e| anyhow::anyhow!("track.{e}"))?;
         if t.kyrt.is_finite() != t.kytg.is_finite() {
             bail!("`track.kyrt` and `track.kytg` must both be finite (flexible) or both infinite");
         }
