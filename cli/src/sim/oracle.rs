@@ -1,6 +1,7 @@
 //! Quasi-static curving oracle (docs/simulation.md, "Quasi-static oracle"): the steady state of
 //! the coach on the circular part of a type curve, found by solving the **static** equilibrium of
-//! the 15 degrees of freedom of [`Vehicle`] (all time derivatives zero) with a damped Newton
+//! the 15 lateral degrees of freedom of [`Vehicle`] (all time derivatives zero; rigid track, the
+//! extra track/vertical DOFs at rest) with a damped Newton
 //! method and a finite-difference Jacobian. It uses the same force laws as the time integration
 //! ([`Vehicle::generalized_forces`]) but no time stepping: it is a test oracle for the mean
 //! lateral displacements and angles of attack of [`super::vehicle::simulate`] in a curve.

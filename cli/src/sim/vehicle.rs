@@ -1,6 +1,7 @@
 //! Passenger-coach model of the built-in vehicle–track simulation (docs/simulation.md, "Vehicle
-//! model"): a car body on two two-axle bogies, 15 degrees of freedom, tabulated wheel–rail
-//! contact ([`ContactTable`], [`CreepTable`]), fixed-step classical Runge–Kutta integration.
+//! model"): a car body on two two-axle bogies, 15 lateral degrees of freedom plus 18 track and
+//! vertical ones, tabulated wheel–rail contact ([`ContactTable`], [`CreepTable`]), fixed-step
+//! classical Runge–Kutta integration (default 2 ms, samples on step boundaries).
 //!
 //! # Degrees of freedom and frames
 //! Track frame of docs/conventions.md (x forward, y left, z up). Every body is described in the
@@ -11,8 +12,12 @@
 //! \[2i+1\]; bogie `j = 0..2` lateral \[8+2j\] and yaw \[9+2j\]; car body lateral \[12\], yaw \[13\] and
 //! roll \[14\] (roll about +x lifts the left side). Positions are relative to the track centre
 //! line; yaw is relative to the local track tangent. Wheelset roll and vertical position follow
-//! from the contact constraint (the table's geometry functions) and carry no inertia. Bogie roll,
-//! bounce and pitch and car-body bounce and pitch are not modelled.
+//! from the contact constraint (the table's geometry functions) and carry no inertia; the
+//! wheelset's vertical position follows the vertical level (and the rail on a flexible track).
+//! Extra DOFs ([`NEXTRA`], index `15 + i`): rail lateral, track-piece lateral and rail vertical
+//! per wheelset (flexible track, [`TrackParams`]; frozen on a rigid track), bogie bounce and
+//! pitch, car-body bounce and pitch (vertical model: the primary/secondary vertical suspension
+//! turns the vertical level into dynamic wheel loads). Bogie roll is not modelled.
 //!
 //! # Relative kinematics
 //! With `H(s)` the track heading, the track centre line at `s + x` seen from the frame at `s` is
@@ -24,8 +29,8 @@
 //!
 //! # Forces
 //! Quasi-static pseudo-force `−m a_u(s_i)` on every body (`a_u = V²κ − g sin φ_cant`,
-//! track.rs). Wheel loads `Q = m_tot g/8 ∓ ΔQ` with `ΔQ = a_u Σ(m h)/(8 b0)` (outer wheel
-//! loaded). Contact geometry by [`ContactTable::lookup`] at the wheelset's displacement relative
+//! track.rs). Wheel loads `Q = m_tot g/8 ∓ ΔQ + N_dyn/2` with `ΔQ = a_u Σ(m h)/(8 b0)` (outer
+//! wheel loaded) and the dynamic wheelset load `N_dyn = m_w z̈_w + P` of the vertical model. Contact geometry by [`ContactTable::lookup`] at the wheelset's displacement relative
 //! to the rails (minus the lateral alignment irregularity), normal loads by [`split_load`]
 //! (vertical basis), creepages (field-side patch frame of every wheel, σ = +1 left, −1 right):
 //!
