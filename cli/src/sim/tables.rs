@@ -630,6 +630,13 @@ fn load_split_into(
     let i0 = (0..n).fold(0, |b, i| if gaps[i] < gaps[b] { i } else { b });
     let single =
         gmin + delta1[i0] * math::cbrt((total / weight(i0)) * (total / weight(i0))) / cos_gamma[i0];
+    // Exact when no other contact is reached at that approach (the common single-contact case).
+    if single.is_finite() && single > gmin && (0..n).all(|i| i == i0 || gaps[i] >= single) {
+        for (i, l) in out.iter_mut().enumerate() {
+            *l = if i == i0 { total / weight(i0) } else { 0.0 };
+        }
+        return Ok(single);
+    }
     let (mut lo, mut hi) = if single.is_finite() && single > gmin {
         (gmin, gmin + (single - gmin) * (1.0 + 1e-12))
     } else {
@@ -948,12 +955,6 @@ impl CreepTable {
         self.data.len() * std::mem::size_of::<[f32; 3]>()
     }
 
-    fn at(&self, ig: usize, it: usize, ia: usize, ib: usize) -> [f64; 3] {
-        let g = &self.grid;
-        let v = self.data[((ig * g.n_t + it) * g.n_alpha + ia) * g.n_beta + ib];
-        [v[0] as f64, v[1] as f64, v[2] as f64]
-    }
-
     /// Normalised lookup: `[Fx/(μN), Fy/(μN), Mz/(μNc)]` at ellipse ratio `g = a/b` and
     /// normalised creepages `u = (ξ', η', φ')` (finite; [`Self::lookup`] checks its inputs); the
     /// flag reports a clamped `g`.
@@ -1006,22 +1007,30 @@ impl CreepTable {
         let (it, ltf) = frac(t, gr.n_t);
         let (ia, laf) = frac(alpha / (0.5 * math::PI), gr.n_alpha);
         let (ib, lbf) = frac(beta / math::PI + 0.5, gr.n_beta);
-        // Trilinear in (g, α, β) at the two t-nodes.
+        // Trilinear in (g, α, β) at the two t-nodes (node offsets from strides; every index is
+        // in range because `frac` returns at most n − 2).
+        let sb = gr.n_beta;
+        let sa = gr.n_alpha * sb;
+        let sg = gr.n_t * sa;
+        let (wg0, wa0, wb0) = (1.0 - lgf, 1.0 - laf, 1.0 - lbf);
+        let nodes = [
+            (0, wg0 * wa0 * wb0),
+            (1, wg0 * wa0 * lbf),
+            (sb, wg0 * laf * wb0),
+            (sb + 1, wg0 * laf * lbf),
+            (sg, lgf * wa0 * wb0),
+            (sg + 1, lgf * wa0 * lbf),
+            (sg + sb, lgf * laf * wb0),
+            (sg + sb + 1, lgf * laf * lbf),
+        ];
         let tri = |itn: usize| -> [f64; 3] {
+            let base = ig * sg + itn * sa + ia * sb + ib;
             let mut acc = [0.0; 3];
-            for (dg, wg) in [(0, 1.0 - lgf), (1, lgf)] {
-                for (da, wa) in [(0, 1.0 - laf), (1, laf)] {
-                    for (db, wb) in [(0, 1.0 - lbf), (1, lbf)] {
-                        let w = wg * wa * wb;
-                        if w == 0.0 {
-                            continue;
-                        }
-                        let v = self.at(ig + dg, itn, ia + da, ib + db);
-                        for k in 0..3 {
-                            acc[k] += w * v[k];
-                        }
-                    }
-                }
+            for &(off, w) in &nodes {
+                let v = self.data[base + off];
+                acc[0] += w * v[0] as f64;
+                acc[1] += w * v[1] as f64;
+                acc[2] += w * v[2] as f64;
             }
             acc
         };
