@@ -204,13 +204,13 @@ pub struct Primary {
     pub kx: f64,
     /// Lateral stiffness \[N/m\].
     pub ky: f64,
-    /// Vertical stiffness \[N/m\] (validated; does not enter the 15-DOF model).
+    /// Vertical stiffness \[N/m\] (vertical model).
     pub kz: f64,
     /// Longitudinal damping \[N·s/m\].
     pub cx: f64,
     /// Lateral damping \[N·s/m\].
     pub cy: f64,
-    /// Vertical damping \[N·s/m\] (validated; does not enter the 15-DOF model).
+    /// Vertical damping \[N·s/m\] (vertical model).
     pub cz: f64,
     /// Lateral semi-spacing of the axle boxes \[m\].
     pub semi_spacing: f64,
@@ -224,9 +224,9 @@ pub struct Secondary {
     pub kx: f64,
     /// Lateral stiffness per side \[N/m\].
     pub ky: f64,
-    /// Vertical stiffness per side \[N/m\] (car-body roll).
+    /// Vertical stiffness per side \[N/m\] (car-body roll, bounce and pitch).
     pub kz: f64,
-    /// Vertical damping per side \[N·s/m\] (car-body roll).
+    /// Vertical damping per side \[N·s/m\] (car-body roll, bounce and pitch).
     pub cz: f64,
     /// Lateral damper, one per bogie \[N·s/m\].
     pub lateral_damper: f64,
