@@ -626,6 +626,9 @@ impl ColumnMapping {
                 a: v("a_mm") * 1e-3,
                 b: v("b_mm") * 1e-3,
             },
+            // not part of the MBS output schema
+            wheel_load: f64::NAN,
+            rail_y: f64::NAN,
         }
     }
 }

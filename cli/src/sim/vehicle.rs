@@ -1,6 +1,7 @@
 //! Passenger-coach model of the built-in vehicle–track simulation (docs/simulation.md, "Vehicle
-//! model"): a car body on two two-axle bogies, 15 degrees of freedom, tabulated wheel–rail
-//! contact ([`ContactTable`], [`CreepTable`]), fixed-step classical Runge–Kutta integration.
+//! model"): a car body on two two-axle bogies, 15 lateral degrees of freedom plus 18 track and
+//! vertical ones, tabulated wheel–rail contact ([`ContactTable`], [`CreepTable`]), fixed-step
+//! classical Runge–Kutta integration (default 2 ms, samples on step boundaries).
 //!
 //! # Degrees of freedom and frames
 //! Track frame of docs/conventions.md (x forward, y left, z up). Every body is described in the
@@ -11,8 +12,12 @@
 //! \[2i+1\]; bogie `j = 0..2` lateral \[8+2j\] and yaw \[9+2j\]; car body lateral \[12\], yaw \[13\] and
 //! roll \[14\] (roll about +x lifts the left side). Positions are relative to the track centre
 //! line; yaw is relative to the local track tangent. Wheelset roll and vertical position follow
-//! from the contact constraint (the table's geometry functions) and carry no inertia. Bogie roll,
-//! bounce and pitch and car-body bounce and pitch are not modelled.
+//! from the contact constraint (the table's geometry functions) and carry no inertia; the
+//! wheelset's vertical position follows the vertical level (and the rail on a flexible track).
+//! Extra DOFs ([`NEXTRA`], index `15 + i`): rail lateral, track-piece lateral and rail vertical
+//! per wheelset (flexible track, [`TrackParams`]; frozen on a rigid track), bogie bounce and
+//! pitch, car-body bounce and pitch (vertical model: the primary/secondary vertical suspension
+//! turns the vertical level into dynamic wheel loads). Bogie roll is not modelled.
 //!
 //! # Relative kinematics
 //! With `H(s)` the track heading, the track centre line at `s + x` seen from the frame at `s` is
@@ -24,8 +29,8 @@
 //!
 //! # Forces
 //! Quasi-static pseudo-force `−m a_u(s_i)` on every body (`a_u = V²κ − g sin φ_cant`,
-//! track.rs). Wheel loads `Q = m_tot g/8 ∓ ΔQ` with `ΔQ = a_u Σ(m h)/(8 b0)` (outer wheel
-//! loaded). Contact geometry by [`ContactTable::lookup`] at the wheelset's displacement relative
+//! track.rs). Wheel loads `Q = m_tot g/8 ∓ ΔQ + N_dyn/2` with `ΔQ = a_u Σ(m h)/(8 b0)` (outer
+//! wheel loaded) and the dynamic wheelset load `N_dyn = m_w z̈_w + P` of the vertical model. Contact geometry by [`ContactTable::lookup`] at the wheelset's displacement relative
 //! to the rails (minus the lateral alignment irregularity), normal loads by [`split_load`]
 //! (vertical basis), creepages (field-side patch frame of every wheel, σ = +1 left, −1 right):
 //!
@@ -47,13 +52,30 @@ use serde::Deserialize;
 use wearcore::hertz::Material;
 use wearcore::math;
 
-use super::tables::{split_load, ContactTable, CreepTable, LoadBasis, TablePoint, STATE_POINTS};
-use super::track::{Irregularity, TrackLayout, GRAVITY};
+use super::tables::{
+    split_load, ContactTable, CreepPatch, CreepTable, LoadBasis, TablePoint, STATE_POINTS,
+};
+use super::track::{Irregularity, TrackFlexibility, TrackLayout, GRAVITY};
 
-/// Number of degrees of freedom.
+/// Number of lateral vehicle degrees of freedom (the state of [`Vehicle::generalized_forces`]
+/// and of the quasi-static oracle).
 pub const NDOF: usize = 15;
+/// Number of additional degrees of freedom of the time integration (track flexibility and the
+/// vertical model): rail lateral \[0..4\], track-piece lateral \[4..8\], rail vertical \[8..12\] per
+/// wheelset; bogie bounce \[12, 13\], bogie pitch \[14, 15\], car-body bounce \[16\] and pitch
+/// \[17\]. Their index in the full position vector is `NDOF + i`.
+pub const NEXTRA: usize = 18;
+/// Positions of the full model (`NDOF + NEXTRA`).
+pub const NQ: usize = NDOF + NEXTRA;
+/// Track coordinate step of the central differences of the vertical level (slope and
+/// curvature, for the wheelset's vertical velocity and acceleration) \[m\].
+pub const LEVEL_DIFF_STEP: f64 = 0.25;
 /// Default integration step \[s\] (classical RK4).
-pub const DEFAULT_STEP: f64 = 2e-4;
+pub const DEFAULT_STEP: f64 = 2e-3;
+/// Speed-proportional cap of the step \[s²/m\]: the step used is at most `STEP_PER_SPEED · V`
+/// (2 ms at 65 km/h). The creep damping of the wheelsets (`≈ 2 f22/(V m_w)`, the stiffest
+/// modes) grows as `1/V`, so the stable RK4 step shrinks ∝ `V` at low speed.
+pub const STEP_PER_SPEED: f64 = 1.1e-4;
 /// Wheel names in output order (leading wheelset first).
 pub const WHEEL_NAMES: [&str; 8] = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"];
 
@@ -81,6 +103,97 @@ pub struct Inertias {
     pub bogie_yaw: f64,
     /// Wheelset yaw.
     pub wheelset_yaw: f64,
+    /// Car body pitch (about y; vertical model). Default 1.97e6 (reference.md §10, Manchester
+    /// benchmark vehicle 1).
+    #[serde(default = "default_car_body_pitch")]
+    pub car_body_pitch: f64,
+    /// Bogie frame pitch (vertical model). Default 1476 (reference.md §10, benchmark bogie).
+    #[serde(default = "default_bogie_pitch")]
+    pub bogie_pitch: f64,
+}
+
+fn default_car_body_pitch() -> f64 {
+    1.97e6
+}
+fn default_bogie_pitch() -> f64 {
+    1476.0
+}
+
+/// Track flexibility of the model (section `[track]`, optional; docs/simulation.md "Track
+/// flexibility"). GENSYS-style moving track pieces, one under every wheelset: the two rails move
+/// together laterally (`y_r`, mass `rail_lateral_mass`) on the rail–track springs/dampers
+/// (`kyrt`, `cyrt` per rail, two in parallel) to a track piece (`y_t`, mass `track_mass`) on the
+/// track–ground spring/damper (`kytg`, `cytg`); vertically the rails (`z_r`, mass
+/// `rail_vertical_mass`, carrying the wheelset) sit on `kzrt`, `czrt` per rail to a fixed base.
+/// An absent section or infinite stiffnesses mean a rigid track (the default).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackParams {
+    /// Rail–track lateral stiffness per rail \[N/m\] (`inf` = rigid).
+    pub kyrt: f64,
+    /// Rail–track lateral damping per rail \[N·s/m\].
+    pub cyrt: f64,
+    /// Rail–track vertical stiffness per rail \[N/m\] (`inf` = rigid).
+    pub kzrt: f64,
+    /// Rail–track vertical damping per rail \[N·s/m\].
+    pub czrt: f64,
+    /// Track–ground lateral stiffness per track piece \[N/m\] (`inf` = rigid).
+    pub kytg: f64,
+    /// Track–ground lateral damping per track piece \[N·s/m\].
+    pub cytg: f64,
+    /// Lateral mass of the two rails moving with one wheelset \[kg\].
+    pub rail_lateral_mass: f64,
+    /// Lateral mass of one track piece (sleepers, ballast share) \[kg\].
+    pub track_mass: f64,
+    /// Vertical mass of the two rails under one wheelset \[kg\] (moves with the wheelset).
+    pub rail_vertical_mass: f64,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        let r = TrackFlexibility::rigid();
+        Self {
+            kyrt: r.kyrt,
+            cyrt: r.cyrt,
+            kzrt: r.kzrt,
+            czrt: r.czrt,
+            kytg: r.kytg,
+            cytg: r.cytg,
+            rail_lateral_mass: 200.0,
+            track_mass: 1000.0,
+            rail_vertical_mass: 200.0,
+        }
+    }
+}
+
+impl TrackParams {
+    /// The spring–damper parameters.
+    pub fn flexibility(&self) -> TrackFlexibility {
+        TrackFlexibility {
+            kyrt: self.kyrt,
+            cyrt: self.cyrt,
+            kzrt: self.kzrt,
+            czrt: self.czrt,
+            kytg: self.kytg,
+            cytg: self.cytg,
+        }
+    }
+
+    /// Track lateral degrees of freedom active (`kyrt` and `kytg` finite).
+    pub fn lateral_flexible(&self) -> bool {
+        self.kyrt.is_finite()
+    }
+
+    /// Rail vertical degrees of freedom active (`kzrt` finite).
+    pub fn vertical_flexible(&self) -> bool {
+        self.kzrt.is_finite()
+    }
+
+    /// Static lateral rail deflection per newton of lateral wheelset force on the rails
+    /// (series springs `1/(2 kyrt) + 1/kytg`) \[m/N\].
+    pub fn lateral_compliance(&self) -> f64 {
+        1.0 / (2.0 * self.kyrt) + 1.0 / self.kytg
+    }
 }
 
 /// Primary suspension, per axle box (two per wheelset).
@@ -91,13 +204,13 @@ pub struct Primary {
     pub kx: f64,
     /// Lateral stiffness \[N/m\].
     pub ky: f64,
-    /// Vertical stiffness \[N/m\] (validated; does not enter the 15-DOF model).
+    /// Vertical stiffness \[N/m\] (vertical model).
     pub kz: f64,
     /// Longitudinal damping \[N·s/m\].
     pub cx: f64,
     /// Lateral damping \[N·s/m\].
     pub cy: f64,
-    /// Vertical damping \[N·s/m\] (validated; does not enter the 15-DOF model).
+    /// Vertical damping \[N·s/m\] (vertical model).
     pub cz: f64,
     /// Lateral semi-spacing of the axle boxes \[m\].
     pub semi_spacing: f64,
@@ -111,9 +224,9 @@ pub struct Secondary {
     pub kx: f64,
     /// Lateral stiffness per side \[N/m\].
     pub ky: f64,
-    /// Vertical stiffness per side \[N/m\] (car-body roll).
+    /// Vertical stiffness per side \[N/m\] (car-body roll, bounce and pitch).
     pub kz: f64,
-    /// Vertical damping per side \[N·s/m\] (car-body roll).
+    /// Vertical damping per side \[N·s/m\] (car-body roll, bounce and pitch).
     pub cz: f64,
     /// Lateral damper, one per bogie \[N·s/m\].
     pub lateral_damper: f64,
@@ -161,6 +274,9 @@ pub struct VehicleParams {
     pub secondary: Secondary,
     /// Dimensions.
     pub geometry: Dimensions,
+    /// Track flexibility (optional section; default rigid).
+    #[serde(default)]
+    pub track: TrackParams,
 }
 
 impl VehicleParams {
@@ -209,6 +325,18 @@ impl VehicleParams {
         pos("inertia.car_body_yaw", i.car_body_yaw)?;
         pos("inertia.bogie_yaw", i.bogie_yaw)?;
         pos("inertia.wheelset_yaw", i.wheelset_yaw)?;
+        pos("inertia.car_body_pitch", i.car_body_pitch)?;
+        pos("inertia.bogie_pitch", i.bogie_pitch)?;
+        let t = &self.track;
+        t.flexibility()
+            .validate()
+            .map_err(|e| anyhow::anyhow!("track.{e}"))?;
+        if t.kyrt.is_finite() != t.kytg.is_finite() {
+            bail!("`track.kyrt` and `track.kytg` must both be finite (flexible) or both infinite");
+        }
+        pos("track.rail_lateral_mass", t.rail_lateral_mass)?;
+        pos("track.track_mass", t.track_mass)?;
+        pos("track.rail_vertical_mass", t.rail_vertical_mass)?;
         pos("primary.kx", p.kx)?;
         pos("primary.ky", p.ky)?;
         pos("primary.kz", p.kz)?;
@@ -279,6 +407,9 @@ pub struct SimOptions {
     pub end: Option<f64>,
     /// Running distance between samples \[m\] (default: one wheel revolution `2π r0`).
     pub sample_spacing: Option<f64>,
+    /// Initial lateral displacement of the wheelsets 1…4 \[m\] (default 0; a disturbance for
+    /// stability runs, [`critical_speed`](super::stability::critical_speed)).
+    pub initial_lateral: [f64; 4],
 }
 
 impl Default for SimOptions {
@@ -288,6 +419,7 @@ impl Default for SimOptions {
             start: 0.0,
             end: None,
             sample_spacing: None,
+            initial_lateral: [0.0; 4],
         }
     }
 }
@@ -344,6 +476,49 @@ pub struct WheelsetResult {
     pub out_of_range: bool,
     /// Spin radius `r_s = V/Ω` of the freely rolling wheelset \[m\] (pitch equilibrium).
     pub spin_radius: f64,
+    /// Secant slope `dΣrFx/du` of the last free-rolling iteration (`u = r0/r_s − 1`; NaN if
+    /// none was taken) \[N·m\].
+    pub spin_slope: f64,
+    /// Vertical wheel loads `[left, right]` used for the load split \[N\].
+    pub wheel_loads: [f64; 2],
+    /// Lateral rail displacement under the wheelset (0 on rigid track) \[m\].
+    pub rail_y: f64,
+}
+
+/// Error of a force evaluation whose wheelset left the contact table (flange climbing, or an
+/// unstable step); [`critical_speed`](super::stability::critical_speed) counts it as unstable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfContactTable {
+    /// Wheelset (1-based, leading first).
+    pub wheelset: usize,
+    /// Its track coordinate \[m\].
+    pub s: f64,
+    /// Its lateral displacement relative to the rails \[m\].
+    pub y: f64,
+}
+
+impl std::fmt::Display for OutOfContactTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "wheelset {} at s = {:.3} m: lateral displacement {:.2} mm relative to the rails \
+             lies outside the contact table (flange climbing, or an unstable step)",
+            self.wheelset,
+            self.s,
+            self.y * 1e3
+        )
+    }
+}
+
+impl std::error::Error for OutOfContactTable {}
+
+/// Track and vertical state seen by one wheelset's contact.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct RailState {
+    /// Lateral rail displacement.
+    y: f64,
+    /// Dynamic part of the wheelset's vertical load (both wheels) \[N\].
+    load: f64,
 }
 
 /// The assembled model: parameters, track, tables. See the module docs.
@@ -356,6 +531,10 @@ pub struct Vehicle<'a> {
     /// Longitudinal offsets: wheelsets 0..4, bogies 4..6, car body 6.
     x: [f64; 7],
     mass: [f64; NDOF],
+    /// Generalised masses of the extra DOFs (rail vertical: rail + wheelset).
+    xmass: [f64; NEXTRA],
+    /// Extra DOFs that are frozen (rigid track).
+    frozen: [bool; NEXTRA],
     wheel_load: f64,
     mass_height: f64,
 }
@@ -388,6 +567,23 @@ impl<'a> Vehicle<'a> {
         mass[12] = m.car_body;
         mass[13] = i.car_body_yaw;
         mass[14] = i.car_body_roll;
+        let t = &params.track;
+        let mut xmass = [0.0; NEXTRA];
+        let mut frozen = [false; NEXTRA];
+        for w in 0..4 {
+            xmass[w] = t.rail_lateral_mass;
+            xmass[4 + w] = t.track_mass;
+            xmass[8 + w] = t.rail_vertical_mass + m.wheelset;
+            frozen[w] = !t.lateral_flexible();
+            frozen[4 + w] = !t.lateral_flexible();
+            frozen[8 + w] = !t.vertical_flexible();
+        }
+        xmass[12] = m.bogie;
+        xmass[13] = m.bogie;
+        xmass[14] = i.bogie_pitch;
+        xmass[15] = i.bogie_pitch;
+        xmass[16] = m.car_body;
+        xmass[17] = i.car_body_pitch;
         let g = &params.geometry;
         Ok(Self {
             params: params.clone(),
@@ -396,6 +592,8 @@ impl<'a> Vehicle<'a> {
             tables,
             x: offsets(params),
             mass,
+            xmass,
+            frozen,
             wheel_load: params.total_mass() * GRAVITY / 8.0,
             mass_height: m.car_body * g.car_body_cog_height
                 + 2.0 * m.bogie * g.bogie_cog_height
@@ -440,6 +638,40 @@ impl<'a> Vehicle<'a> {
         self.irregularity.map_or(0.0, |r| r.at(s).0)
     }
 
+    /// Vertical level at `s`, its slope and curvature along the track (central differences
+    /// with [`LEVEL_DIFF_STEP`]); zeros without irregularity.
+    fn level(&self, s: f64) -> (f64, f64, f64) {
+        match self.irregularity {
+            None => (0.0, 0.0, 0.0),
+            Some(r) => {
+                let d = LEVEL_DIFF_STEP;
+                let (z0, zm, zp) = (r.at(s).1, r.at(s - d).1, r.at(s + d).1);
+                (z0, (zp - zm) / (2.0 * d), (zp - 2.0 * z0 + zm) / (d * d))
+            }
+        }
+    }
+
+    /// Largest step \[s\] for which the explicit RK4 integration of the track DOFs is safely
+    /// stable (`1/ω_max` of the stiffest track mode: `|λh| ≤ 1` against RK4's limit 2.8);
+    /// infinite on rigid track.
+    pub fn track_step_limit(&self) -> f64 {
+        let t = &self.params.track;
+        let pr = &self.params.primary;
+        let mut w2 = 0.0_f64;
+        if t.lateral_flexible() {
+            w2 = w2.max(2.0 * t.kyrt / t.rail_lateral_mass);
+            w2 = w2.max((2.0 * t.kyrt + t.kytg) / t.track_mass);
+        }
+        if t.vertical_flexible() {
+            w2 = w2.max((2.0 * t.kzrt + 2.0 * pr.kz) / self.xmass[8]);
+        }
+        if w2 > 0.0 {
+            1.0 / math::sqrt(w2)
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// Wheel–rail forces of wheelset `w` at track coordinate `s` with lateral displacement `y`,
     /// yaw `psi` and their rates.
     pub fn wheelset_contact(
@@ -450,6 +682,22 @@ impl<'a> Vehicle<'a> {
         dy: f64,
         dpsi: f64,
     ) -> Result<WheelsetResult> {
+        self.wheelset_contact_from(s, y, psi, dy, dpsi, RailState::default(), None)
+    }
+
+    /// [`Self::wheelset_contact`] with the free-rolling iteration started at `hint` =
+    /// `(u, slope)` of a previous solution (`u = r0/r_s − 1`, `slope = dΣrFx/du`).
+    #[allow(clippy::too_many_arguments)]
+    fn wheelset_contact_from(
+        &self,
+        s: f64,
+        y: f64,
+        psi: f64,
+        dy: f64,
+        dpsi: f64,
+        rail: RailState,
+        hint: Option<(f64, f64)>,
+    ) -> Result<WheelsetResult> {
         let p = &self.params;
         let v = self.layout.speed();
         let kappa = self.layout.curvature(s);
@@ -457,10 +705,14 @@ impl<'a> Vehicle<'a> {
         let r0 = p.geometry.nominal_radius;
         let b0 = p.geometry.contact_semi_spacing;
         let dq = au * self.mass_height / (8.0 * b0);
-        let state = self.tables.contact.lookup(y - self.alignment(s));
+        let state = self.tables.contact.lookup(y - rail.y - self.alignment(s));
+        // The lateral creepage refers to the nominal track: the rail's lateral velocity is not
+        // subtracted (with the light rail body the creep damping 2 f22/(V m_r) would be a mode of
+        // ≈ 5000 /s, far beyond the explicit step; docs/simulation.md "Track flexibility").
         let mut out = WheelsetResult {
             s,
             out_of_range: state.out_of_range,
+            rail_y: rail.y,
             ..WheelsetResult::default()
         };
         // Loaded contacts of both wheels: (wheel, point, load, a, b).
@@ -468,17 +720,17 @@ impl<'a> Vehicle<'a> {
         let mut cnt = 0;
         for (k, ws) in state.wheels.iter().enumerate() {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
-            let q = self.wheel_load - sigma * dq;
+            let q = self.wheel_load - sigma * dq + 0.5 * rail.load;
             if q <= 0.0 {
                 bail!(
-                    "wheel {} unloaded (quasi-static load transfer exceeds the static load) at s = {s:.3} m",
+                    "wheel {} unloaded (load transfer or dynamic unloading exceeds the static load) at s = {s:.3} m",
                     if k == 0 { "left" } else { "right" }
                 );
             }
+            out.wheel_loads[k] = q;
             let split = split_load(ws, q, LoadBasis::Vertical)?;
-            for (pt, &n) in ws.points().iter().zip(split.loads()) {
+            for ((pt, &n), &c3) in ws.points().iter().zip(split.loads()).zip(&split.load_cbrt) {
                 if n > 0.0 {
-                    let c3 = math::cbrt(n);
                     if let Some(slot) = list.get_mut(cnt) {
                         *slot = (k, *pt, n, pt.hertz_a1 * c3, pt.hertz_b1 * c3);
                         cnt += 1;
@@ -487,7 +739,29 @@ impl<'a> Vehicle<'a> {
             }
         }
         let list = &list[..cnt];
+        // Per contact, once per evaluation: the prepared creep patch, sin/cos γ and the
+        // creepage parts that do not depend on the spin.
+        let yaw_rate = dpsi / v + kappa;
+        let mut prep = [(CreepPatch::default(), 0.0, 0.0, 0.0, 0.0); 2 * STATE_POINTS];
+        for (slot, &(k, pt, n, a, b)) in prep.iter_mut().zip(list) {
+            let sigma = if k == 0 { 1.0 } else { -1.0 };
+            let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
+            let patch = self
+                .tables
+                .creep
+                .patch(a, b, n, p.friction, &self.tables.material)?;
+            let eta = sigma * (dy - v * psi) / (v * cg);
+            *slot = (
+                patch,
+                sigma * (b0 + pt.y_wheel) * yaw_rate,
+                eta,
+                sg,
+                sigma * yaw_rate * cg,
+            );
+        }
         // Creep forces for the wheelset spin Ω = V/r_s; returns Σ r_i Fx_i (the pitch moment).
+        // Creepages as `creepages()`: ξ = 1 − r/r_s − σ b (ψ̇/V + κ), η = σ(ẏ − Vψ)/(V cos γ),
+        // φ = −sin γ/r_s + σ (ψ̇/V + κ) cos γ.
         let mut forces = [[0.0; 3]; 2 * STATE_POINTS];
         let mut creeps = [[0.0; 3]; 2 * STATE_POINTS];
         let eval = |r_s: f64,
@@ -495,22 +769,15 @@ impl<'a> Vehicle<'a> {
                     creeps: &mut [[f64; 3]; 2 * STATE_POINTS]|
          -> Result<f64> {
             let mut m = 0.0;
-            for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
-                let sigma = if k == 0 { 1.0 } else { -1.0 };
-                let c = creepages(
-                    sigma,
-                    b0 + pt.y_wheel,
-                    pt.rolling_radius,
-                    r_s,
-                    pt.angle,
-                    [dy, psi, dpsi],
-                    v,
-                    kappa,
-                );
-                let f = self
-                    .tables
-                    .creep
-                    .lookup(a, b, n, p.friction, c, &self.tables.material)?;
+            for (i, (&(_, pt, _, _, _), &(patch, xi_yaw, eta, sg, phi_yaw))) in
+                list.iter().zip(prep.iter()).enumerate()
+            {
+                let c = [
+                    1.0 - pt.rolling_radius / r_s - xi_yaw,
+                    eta,
+                    -sg / r_s + phi_yaw,
+                ];
+                let f = self.tables.creep.eval(&patch, c)?;
                 forces[i] = [f.fx, f.fy, f.mz];
                 creeps[i] = c;
                 m += pt.rolling_radius * f.fx;
@@ -519,12 +786,15 @@ impl<'a> Vehicle<'a> {
         };
         // Free rolling (docs/simulation.md): the spin radius r_s solves Σ r_i Fx_i = 0; Σ r Fx
         // increases monotonically with Ω = V/r_s. Illinois regula falsi on u = r0/r_s − 1.
+        let mut slope_out = f64::NAN;
         let r_s = {
             let tol = 1e-6 * self.wheel_load * r0;
             let mut g = |u: f64| eval(r0 / (1.0 + u), &mut forces, &mut creeps);
-            let (mut ua, mut ga) = (0.0, g(0.0)?);
+            // Start at the previous solution of this wheelset (warm start) or at u = 0.
+            let u_start = hint.map_or(0.0, |h| h.0);
+            let (mut ua, mut ga) = (u_start, g(u_start)?);
             if ga.abs() <= tol || list.is_empty() {
-                r0
+                r0 / (1.0 + u_start)
             } else {
                 // Linear-theory slope dΣrFx/du ≈ Σ r² G a b C11 / r0 (C11 ≈ 4.5) as first step.
                 let gm = self.tables.material.shear_modulus;
@@ -535,16 +805,24 @@ impl<'a> Vehicle<'a> {
                     })
                     .sum::<f64>()
                     / r0;
+                // The previous secant slope is a better first step when warm-starting.
+                let slope = match hint {
+                    Some((_, sl)) if sl.is_finite() && sl > 0.0 => sl,
+                    _ => slope,
+                };
                 // Fast path: plain secant from (0, g0) and the linear-theory step (ξ and φ are
                 // exactly linear in u, so g is smooth and monotone); usually 2–3 evaluations.
                 let mut fast = None;
                 {
-                    let (mut u0, mut g0) = (0.0, ga);
-                    let mut u1 = -ga / slope;
+                    let (mut u0, mut g0) = (ua, ga);
+                    let mut u1 = ua - ga / slope;
                     let mut g1 = g(u1)?;
                     for _ in 0..8 {
                         if g1.abs() <= tol {
                             fast = Some(u1);
+                            if g1 != g0 && u1 != u0 {
+                                slope_out = (g1 - g0) / (u1 - u0);
+                            }
                             break;
                         }
                         if g1 == g0 || !u1.is_finite() || u1.abs() > 0.1 {
@@ -559,7 +837,7 @@ impl<'a> Vehicle<'a> {
                 if let Some(u) = fast {
                     r0 / (1.0 + u)
                 } else {
-                    let mut ub = -ga / slope;
+                    let mut ub = ua - ga / slope;
                     let mut gb = g(ub)?;
                     let mut guard = 0;
                     // Secant steps (limited) until the root is bracketed.
@@ -613,6 +891,7 @@ impl<'a> Vehicle<'a> {
         };
         // `forces`/`creeps` hold the last evaluation, which is the one at `r_s`.
         out.spin_radius = r_s;
+        out.spin_slope = slope_out;
         for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
             let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
@@ -644,12 +923,83 @@ impl<'a> Vehicle<'a> {
         s_c: f64,
         q: &[f64; NDOF],
         v: &[f64; NDOF],
-        mut contacts: Option<&mut [WheelsetResult; 4]>,
+        contacts: Option<&mut [WheelsetResult; 4]>,
     ) -> Result<[f64; NDOF]> {
+        let qa: [f64; NQ] = core::array::from_fn(|i| if i < NDOF { q[i] } else { 0.0 });
+        let va: [f64; NQ] = core::array::from_fn(|i| if i < NDOF { v[i] } else { 0.0 });
+        let f = self.forces_full(s_c, &qa, &va, contacts, None)?;
+        Ok(core::array::from_fn(|i| f[i]))
+    }
+
+    /// Generalised forces of the full model (`NQ` positions `q` and velocities `v`: the lateral
+    /// vehicle DOFs followed by the extra DOFs of [`NEXTRA`]); frozen extra DOFs (rigid track)
+    /// get zero force.
+    pub fn full_forces(
+        &self,
+        s_c: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        contacts: Option<&mut [WheelsetResult; 4]>,
+    ) -> Result<[f64; NQ]> {
+        self.forces_full(s_c, q, v, contacts, None)
+    }
+
+    /// [`Self::full_forces`]; `hints[w]` holds `(u, slope)` of the free-rolling iteration of
+    /// wheelset `w` (NaN `u` = none; warm start) and is updated.
+    fn forces_full(
+        &self,
+        s_c: f64,
+        q: &[f64; NQ],
+        v: &[f64; NQ],
+        mut contacts: Option<&mut [WheelsetResult; 4]>,
+        mut hints: Option<&mut [(f64, f64); 4]>,
+    ) -> Result<[f64; NQ]> {
         let p = &self.params;
         let speed = self.layout.speed();
-        let mut f = [0.0; NDOF];
+        let mut f = [0.0; NQ];
         let s: [f64; 7] = core::array::from_fn(|i| s_c + self.x[i]);
+        // Vertical model (before the wheel–rail forces, which need the dynamic loads).
+        let (e, ev) = (NDOF, NDOF);
+        let tr = &p.track;
+        let pr = &p.primary;
+        let se = &p.secondary;
+        let mut rail = [RailState::default(); 4];
+        for w in 0..4 {
+            let b = w / 2;
+            let xr = self.x[w] - self.x[4 + b];
+            let (zl, zl1, zl2) = self.level(s[w]);
+            let (zr, vzr) = (q[e + 8 + w], v[ev + 8 + w]);
+            let (zw, vzw) = (zl + zr, speed * zl1 + vzr);
+            // Primary compression (wheelset up relative to the bogie point above it; pitch
+            // θ positive about +y lowers the front: z(x) = z_b − θ x).
+            let comp = zw - (q[e + 12 + b] - q[e + 14 + b] * xr);
+            let vcomp = vzw - (v[ev + 12 + b] - v[ev + 14 + b] * xr);
+            let pf = 2.0 * pr.kz * comp + 2.0 * pr.cz * vcomp;
+            f[e + 12 + b] += pf;
+            f[e + 14 + b] -= xr * pf;
+            // Rail (+ wheelset) vertical body; the level's acceleration V² z'' drives the
+            // wheelset's inertia.
+            let acc_l = speed * speed * zl2;
+            let mut acc_r = 0.0;
+            if !self.frozen[8 + w] {
+                let fr = -p.mass.wheelset * acc_l - pf - 2.0 * tr.kzrt * zr - 2.0 * tr.czrt * vzr;
+                f[e + 8 + w] = fr;
+                acc_r = fr / self.xmass[8 + w];
+            }
+            rail[w].load = p.mass.wheelset * (acc_l + acc_r) + pf;
+            if !self.frozen[w] {
+                rail[w].y = q[e + w];
+            }
+        }
+        for b in 0..2 {
+            let xb = self.x[4 + b];
+            let comp = q[e + 12 + b] - (q[e + 16] - q[e + 17] * xb);
+            let vcomp = v[ev + 12 + b] - (v[ev + 16] - v[ev + 17] * xb);
+            let ps = 2.0 * se.kz * comp + 2.0 * se.cz * vcomp;
+            f[e + 12 + b] -= ps;
+            f[e + 16] += ps;
+            f[e + 17] -= xb * ps;
+        }
         let head: [f64; 7] = core::array::from_fn(|i| self.layout.heading(s[i]));
         let kap: [f64; 7] = core::array::from_fn(|i| self.layout.curvature(s[i]));
         let au: [f64; 7] =
@@ -664,18 +1014,44 @@ impl<'a> Vehicle<'a> {
         f[12] -= self.mass[12] * au[6];
         // Wheel–rail forces.
         for w in 0..4 {
-            let r = self.wheelset_contact(s[w], q[2 * w], q[2 * w + 1], v[2 * w], v[2 * w + 1])?;
+            let hint = hints.as_deref().map(|h| h[w]).filter(|h| h.0.is_finite());
+            let r = self.wheelset_contact_from(
+                s[w],
+                q[2 * w],
+                q[2 * w + 1],
+                v[2 * w],
+                v[2 * w + 1],
+                rail[w],
+                hint,
+            )?;
+            if let Some(h) = hints.as_deref_mut() {
+                let u = r0_over(self.params.geometry.nominal_radius, r.spin_radius);
+                let sl = if r.spin_slope.is_finite() {
+                    r.spin_slope
+                } else {
+                    h[w].1
+                };
+                h[w] = (u, sl);
+            }
             if r.out_of_range {
-                bail!(
-                    "wheelset {} at s = {:.3} m: lateral displacement {:.2} mm relative to the rails \
-                     lies outside the contact table (flange climbing, or an unstable step)",
-                    w + 1,
-                    s[w],
-                    (q[2 * w] - self.alignment(s[w])) * 1e3
-                );
+                return Err(anyhow::Error::new(OutOfContactTable {
+                    wheelset: w + 1,
+                    s: s[w],
+                    y: q[2 * w] - rail[w].y - self.alignment(s[w]),
+                }));
             }
             f[2 * w] += r.force_y;
             f[2 * w + 1] += r.moment_z;
+            // Flexible track: the wheel–rail lateral force acts on the rails with opposite sign;
+            // rails on the track piece (two rail–track spring/dampers in parallel), track piece on
+            // the ground.
+            if !self.frozen[w] {
+                let (yr, yt) = (q[e + w], q[e + 4 + w]);
+                let (vr, vt) = (v[ev + w], v[ev + 4 + w]);
+                let frt = 2.0 * tr.kyrt * (yr - yt) + 2.0 * tr.cyrt * (vr - vt);
+                f[e + w] += -r.force_y - frt;
+                f[e + 4 + w] += frt - tr.kytg * yt - tr.cytg * vt;
+            }
             if let Some(c) = contacts.as_deref_mut() {
                 c[w] = r;
             }
@@ -735,14 +1111,25 @@ impl<'a> Vehicle<'a> {
     }
 
     /// Time derivative of the state `(q, v)` at car-body position `s_c`.
-    fn derivative(&self, s_c: f64, x: &[f64; 2 * NDOF]) -> Result<[f64; 2 * NDOF]> {
-        let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
-        let v: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
-        let f = self.generalized_forces(s_c, &q, &v, None)?;
-        let mut d = [0.0; 2 * NDOF];
+    fn derivative(
+        &self,
+        s_c: f64,
+        x: &[f64; 2 * NQ],
+        hints: &mut [(f64, f64); 4],
+    ) -> Result<[f64; 2 * NQ]> {
+        let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
+        let v: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
+        let f = self.forces_full(s_c, &q, &v, None, Some(hints))?;
+        let mut d = [0.0; 2 * NQ];
         for i in 0..NDOF {
             d[i] = v[i];
-            d[NDOF + i] = f[i] / self.mass[i];
+            d[NQ + i] = f[i] / self.mass[i];
+        }
+        for i in 0..NEXTRA {
+            if !self.frozen[i] {
+                d[NDOF + i] = v[NDOF + i];
+                d[NQ + NDOF + i] = f[NDOF + i] / self.xmass[i];
+            }
         }
         Ok(d)
     }
@@ -793,6 +1180,10 @@ pub struct SampleRecord {
     pub contact: usize,
     /// Contact state and forces.
     pub result: ContactResult,
+    /// Vertical load of this wheel (static + load transfer + dynamic) \[N\].
+    pub wheel_load: f64,
+    /// Lateral rail displacement under this wheelset (0 on rigid track) \[m\].
+    pub rail_y: f64,
 }
 
 /// CSV header of [`write_csv`] (units in the names; patch frame: x rolling, y toward the wheel's
@@ -836,7 +1227,7 @@ fn push_records(
     out: &mut Vec<SampleRecord>,
     distance: f64,
     time: f64,
-    q: &[f64; NDOF],
+    q: &[f64; 2 * NQ],
     contacts: &[WheelsetResult; 4],
 ) {
     for (w, ws) in contacts.iter().enumerate() {
@@ -851,6 +1242,8 @@ fn push_records(
                     yaw: q[2 * w + 1],
                     contact: i,
                     result: *c,
+                    wheel_load: ws.wheel_loads[k],
+                    rail_y: ws.rail_y,
                 });
             }
         }
@@ -884,31 +1277,41 @@ pub fn simulate(
         bail!("sample spacing must be > 0");
     }
     let length = end - opts.start;
-    let steps = math::ceil(length / (v * h)) as u64;
-    let mut x = [0.0; 2 * NDOF];
+    // Steps per sample: the step is reduced (never enlarged) so that every sample falls exactly
+    // on a step boundary (no timing offset between the sample distance and the state).
+    let h = h.min(STEP_PER_SPEED * v).min(veh.track_step_limit());
+    let per_sample = (math::ceil(spacing / (v * h)) as u64).max(1);
+    let h = spacing / (v * per_sample as f64);
+    let steps = math::ceil(length / (v * h) - 1e-9) as u64;
+    let mut x = [0.0; 2 * NQ];
+    for (w, &y0) in opts.initial_lateral.iter().enumerate() {
+        if !y0.is_finite() {
+            bail!("initial lateral displacement must be finite");
+        }
+        x[2 * w] = y0;
+    }
     let mut out = Vec::new();
     let mut contacts = [WheelsetResult::default(); 4];
-    let mut next_sample = 0u64;
+    let mut hints = [(f64::NAN, f64::NAN); 4];
     for n in 0..=steps {
         let t = n as f64 * h;
         let dist = v * t;
         let s_c = opts.start + dist;
-        if dist >= next_sample as f64 * spacing {
-            let q: [f64; NDOF] = core::array::from_fn(|i| x[i]);
-            let vv: [f64; NDOF] = core::array::from_fn(|i| x[NDOF + i]);
-            veh.generalized_forces(s_c, &q, &vv, Some(&mut contacts))?;
-            push_records(&mut out, dist, t, &q, &contacts);
-            next_sample = math::floor(dist / spacing) as u64 + 1;
+        if n % per_sample == 0 {
+            let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
+            let vv: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
+            veh.forces_full(s_c, &q, &vv, Some(&mut contacts), None)?;
+            push_records(&mut out, dist, t, &x, &contacts);
         }
         if n == steps {
             break;
         }
         // Classical RK4.
-        let k1 = veh.derivative(s_c, &x)?;
-        let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1))?;
-        let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2))?;
-        let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3))?;
-        for i in 0..2 * NDOF {
+        let k1 = veh.derivative(s_c, &x, &mut hints)?;
+        let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1), &mut hints)?;
+        let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2), &mut hints)?;
+        let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3), &mut hints)?;
+        for i in 0..2 * NQ {
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         if x.iter().any(|e| !e.is_finite()) {
@@ -918,7 +1321,12 @@ pub fn simulate(
     Ok(out)
 }
 
-fn axpy(x: &[f64; 2 * NDOF], a: f64, d: &[f64; 2 * NDOF]) -> [f64; 2 * NDOF] {
+/// `u = r0/r_s − 1` of a spin radius.
+fn r0_over(r0: f64, r_s: f64) -> f64 {
+    r0 / r_s - 1.0
+}
+
+fn axpy(x: &[f64; 2 * NQ], a: f64, d: &[f64; 2 * NQ]) -> [f64; 2 * NQ] {
     core::array::from_fn(|i| x[i] + a * d[i])
 }
 
