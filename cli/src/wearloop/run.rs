@@ -268,7 +268,10 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     // step 0: the initial profile
     let m0 = metrics::metrics(&profile, &track0).context("measures of the initial profile")?;
     let mut rows = vec![summary_row(0, 0.0, &m0)];
-    let comment = format!("wearcore run of {}: step 0 (initial)", set_path.display());
+    let comment = format!(
+        "wearcore run of simulation set '{}': step 0 (initial)",
+        set.name
+    );
     output::write_profile(out, 0, &points_mm(&profile), &comment)?;
     let mut all_profiles = vec![points_mm(&profile)];
     let mut all_wear: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
@@ -376,8 +379,8 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             ..summary_row(step, distance, &m)
         });
         let comment = format!(
-            "wearcore run of {}: step {step}, {:.1} km, strategy {}",
-            set_path.display(),
+            "wearcore run of simulation set '{}': step {step}, {:.1} km, strategy {}",
+            set.name,
             distance * 1e-3,
             opts.strategy
         );
