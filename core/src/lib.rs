@@ -29,5 +29,6 @@ pub mod measures;
 pub mod profile;
 pub mod spline;
 pub mod standard;
+pub mod state;
 pub mod wear;
 pub mod wheelset;
