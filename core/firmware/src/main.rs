@@ -69,40 +69,47 @@ fn instructions(t: u64) -> u64 {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Stack painting: fill the unused stack below the current SP with a pattern, find the lowest
-// overwritten word afterwards.
+// Stack painting: `main` (a small frame) paints the RAM between the end of the statics and its
+// own SP with a pattern, then calls `harness` (never inlined, so its frame — including any
+// temporaries of the workspace initialisation — lies in the painted region). The peak stack is
+// the distance from the initial SP (`_stack_start`) to the lowest overwritten word.
 
 const PAINT: u32 = 0xDEAD_BEEF;
 /// How far below the entry SP the stack is painted (the RAM budget is 64 KiB in total).
-const PAINT_BYTES: usize = 192 * 1024;
+const PAINT_BYTES: usize = 256 * 1024;
 
 extern "C" {
     static mut __ebss: u32;
+    static mut _stack_start: u32;
 }
 
-fn paint_stack() -> (usize, usize) {
+/// Paint `[max(__ebss, SP − PAINT_BYTES), SP − 256)`; returns the low end.
+#[inline(never)]
+fn paint_stack() -> usize {
     let sp = cortex_m::register::msp::read() as usize;
-    // Only the address of the linker symbol is taken (no access).
+    // Only the addresses of the linker symbols are taken (no access).
     let ebss = core::ptr::addr_of_mut!(__ebss) as usize;
     let low = sp.saturating_sub(PAINT_BYTES).max(ebss);
     let low = (low + 3) & !3;
-    let top = (sp - 64) & !3; // leave this function's own frame alone
+    let top = (sp - 256) & !3; // leave this function's frame and an exception frame alone
     let mut a = low;
     while a < top {
         // SAFETY: [low, top) is unused RAM between the statics and the live stack.
         unsafe { core::ptr::write_volatile(a as *mut u32, PAINT) };
         a += 4;
     }
-    (low, sp)
+    low
 }
 
-fn stack_used(low: usize, sp: usize) -> usize {
+/// Bytes between the initial SP and the lowest word of `[low, …)` that no longer holds the paint.
+fn stack_used(low: usize) -> usize {
+    let top = core::ptr::addr_of_mut!(_stack_start) as usize;
     let mut a = low;
-    // SAFETY: reads of the painted region.
-    while a < sp && unsafe { core::ptr::read_volatile(a as *const u32) } == PAINT {
+    // SAFETY: reads of the painted region (below the live stack).
+    while a < top && unsafe { core::ptr::read_volatile(a as *const u32) } == PAINT {
         a += 4;
     }
-    sp - a
+    top - a
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -114,22 +121,36 @@ unsafe impl<T> Sync for Static<T> {}
 
 static SCRATCH: Static<Scratch> = Static(UnsafeCell::new(MaybeUninit::uninit()));
 
-/// Initialise the static workspace in place, field by field (no large temporary on the stack
-/// except FASTSIM's, whose constructor returns by value: the painted stack shows its cost).
-fn scratch() -> Result<&'static mut Scratch, wearcore::fastsim::FastsimError> {
-    let p = SCRATCH.0.get() as *mut Scratch;
-    // SAFETY: called once; every field is written before the reference is created.
+/// Initialise the small and `const`-constructible parts of the static workspace in place.
+#[inline(never)]
+fn init_rest(p: *mut Scratch) {
+    // SAFETY: `p` points to the static workspace, not yet referenced; the fields are written
+    // through raw pointers.
     unsafe {
         core::ptr::addr_of_mut!((*p).contact).write(wearcore::contact::ContactWork::new());
-        core::ptr::addr_of_mut!((*p).fastsim).write(wearcore::fastsim::Fastsim::new()?);
         core::ptr::addr_of_mut!((*p).strips).write(wearcore::wear::StripWear::new());
         core::ptr::addr_of_mut!((*p).slots).write([[0xFF; workload::SLOT]; 2]);
-        Ok(&mut *p)
     }
+}
+
+/// Initialise the FASTSIM grid: `Fastsim::new()` returns by value, so its temporaries live on
+/// the stack of this (never inlined) function; the painted stack shows their cost.
+#[inline(never)]
+fn init_fastsim(p: *mut Scratch) -> Result<(), wearcore::fastsim::FastsimError> {
+    let f = wearcore::fastsim::Fastsim::new()?;
+    // SAFETY: as in `init_rest`.
+    unsafe { core::ptr::addr_of_mut!((*p).fastsim).write(f) };
+    Ok(())
 }
 
 #[entry]
 fn main() -> ! {
+    let low = paint_stack();
+    harness(low)
+}
+
+#[inline(never)]
+fn harness(low: usize) -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| exit(3));
     cp.SYST.set_clock_source(SystClkSource::Core);
     cp.SYST.set_reload(RELOAD);
@@ -137,18 +158,21 @@ fn main() -> ! {
     cp.SYST.enable_interrupt();
     cp.SYST.enable_counter();
 
-    let (low, sp) = paint_stack();
+    let p = SCRATCH.0.get() as *mut Scratch;
     let t_init = ticks();
-    let s = match scratch() {
-        Ok(s) => s,
-        Err(e) => {
-            hprintln!("workspace init failed: {:?}", e);
-            exit(3)
-        }
-    };
-    let stack_init = stack_used(low, sp);
+    init_rest(p);
+    let stack_rest = stack_used(low);
+    let low = paint_stack();
+    if let Err(e) = init_fastsim(p) {
+        hprintln!("workspace init failed: {:?}", e);
+        exit(3)
+    }
+    let stack_fastsim = stack_used(low);
     let init_ticks = ticks() - t_init;
+    // SAFETY: every field was written above; this is the only reference.
+    let s: &'static mut Scratch = unsafe { &mut *p };
 
+    let low = paint_stack();
     let mut per_part = [0u64; PARTS];
     let mut calls = [0u32; PARTS];
     let t0 = ticks();
@@ -165,7 +189,7 @@ fn main() -> ! {
     });
     let total = ticks() - t0;
     let r = black_box(r);
-    let stack_total = stack_used(low, sp);
+    let stack_run = stack_used(low);
 
     let out = match r {
         Ok(o) => o,
@@ -198,10 +222,15 @@ fn main() -> ! {
         instructions(total)
     );
     hprintln!(
-        "stack peak: {} bytes (workspace init {}); size_of Scratch = {} bytes",
-        stack_total,
-        stack_init,
-        core::mem::size_of::<Scratch>()
+        "stack peak from the initial SP: workload {} bytes; workspace init: FASTSIM {} bytes, rest {} bytes",
+        stack_run,
+        stack_fastsim,
+        stack_rest
+    );
+    hprintln!(
+        "size_of: Scratch {} bytes, Fastsim {} bytes",
+        core::mem::size_of::<Scratch>(),
+        core::mem::size_of::<wearcore::fastsim::Fastsim<{ workload::GRID }, { workload::GRID }>>()
     );
     let want = expected::EXPECTED_DIGEST;
     hprintln!("digest=0x{:016x} expected=0x{:016x}", out.digest, want);
