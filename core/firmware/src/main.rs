@@ -113,7 +113,7 @@ fn stack_used(low: usize) -> usize {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The workspace lives in static memory (.bss): FASTSIM's 50 × 50 grid alone is ~66 KiB.
+// The workspace lives in static memory (.bss): FASTSIM's 50 × 50 grid alone is 69,856 bytes.
 
 struct Static<T>(UnsafeCell<MaybeUninit<T>>);
 // SAFETY: single core, accessed once from `main` only.

@@ -114,7 +114,8 @@ pub const DEPTH_COLS: usize = BINS / DEPTH_ROWS;
 /// A plain tuple, so that it is `Serialize`/`Deserialize` without a derive in the host test crate.
 pub type OnboardState = (u32, f64, [f64; 2], [[f64; DEPTH_COLS]; DEPTH_ROWS]);
 
-/// Caller-provided workspaces (about 66 KiB, nearly all FASTSIM).
+/// Caller-provided workspaces (91,424 bytes on thumbv7em with the 50 × 50 grid: FASTSIM 69,856,
+/// contact search 19,456).
 pub struct Scratch {
     /// Contact-search workspace.
     pub contact: ContactWork<C, F>,
