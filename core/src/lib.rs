@@ -30,6 +30,7 @@ pub mod measures;
 pub mod profile;
 pub mod spline;
 pub mod standard;
+pub mod state;
 pub mod wear;
 pub mod wearstep;
 pub mod wheelset;

@@ -323,36 +323,13 @@ impl core::fmt::Display for LutError {
 // ---------------------------------------------------------------------------------------------
 // CRC-32/IEEE
 
-const fn crc_table() -> [u32; 256] {
-    let mut t = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 {
-                0xEDB8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-            k += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-}
-
-static CRC_TABLE: [u32; 256] = crc_table();
+/// The CRC-32/ISO-HDLC (= IEEE: zlib, PNG, Ethernet) of the `crc` crate; the state slots
+/// ([`crate::state`]) use the same one.
+const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
 /// CRC-32/IEEE (as zlib, PNG, Ethernet) of `data`.
 pub fn crc32(data: &[u8]) -> u32 {
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in data {
-        let i = ((c ^ b as u32) & 0xFF) as u8;
-        c = CRC_TABLE[i as usize] ^ (c >> 8);
-    }
-    c ^ 0xFFFF_FFFF
+    CRC32.checksum(data)
 }
 
 // ---------------------------------------------------------------------------------------------
