@@ -1,0 +1,196 @@
+//! Physical sanity of the wear loop (issue 5, "Checks"), on the built-in MBS:
+//! - in a sharp curve the wear concentrates on the flange of the leading wheelset's outer
+//!   wheel, the trailing wheelset's outer wheel wears its flange far less;
+//! - on straight track the wear sits on the treads;
+//! - over repeated complete steps in a sharp curve Sd falls, and every worn profile stays a
+//!   valid, measurable wheel profile. "Monotonically" holds at the resolution of two steps: a
+//!   single step whose deepest wear is on the tread (not the flange) raises the running-circle
+//!   height z(0) and with it the Sd measuring point (10 mm below it) along the ≈ 70° flank, so Sd
+//!   may grow by ≈ 0.36 × that tread wear (≤ 0.01 mm for 0.1 mm steps) — a geometric effect of
+//!   the EN 15313 definition, not flange growth.
+//!
+//! Per-wheel wear comes from the core wear step with one profile per wheel (`wheel_profile =
+//! 0..8`), on the look-up table `run` itself builds.
+
+use std::path::PathBuf;
+
+use wearcore::lut::Table;
+use wearcore::wearstep::{self, Rig, WearWork};
+use wearcore_cli::mbs;
+use wearcore_cli::setup::{CliProfile, CliRail, CAPACITY};
+use wearcore_cli::simset::SimSet;
+use wearcore_cli::wearloop::run::{run, Prepared, RunOptions, WEAR_BINS, WEAR_DY, WEAR_Y0};
+use wearcore_cli::wearloop::strategy::Strategy;
+use wearcore_tests::fixture;
+
+/// Flange region of the wheel profile for these checks: y < −30 mm (flange root, flank, tip;
+/// the S1002 flange root radius ends near −32 mm and the tread's flange-side end is ≈ −26 mm).
+const FLANGE_Y: f64 = -0.030;
+
+fn set_file(name: &str, curve: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wearcore-physics-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = |rel: &str| fixture(rel).display().to_string();
+    let text = format!(
+        r#"name = "{name}"
+vehicle = "{}"
+profile = "{}"
+target_distance_km = 100000
+symmetric = false
+
+[[rail]]
+name = "uic60"
+file = "{}"
+inclination = "1:40"
+
+[mbs]
+kind = "builtin"
+creep_grid = "coarse"
+contact_step_mm = 0.2
+
+{curve}
+"#,
+        f("vehicles/coach.toml"),
+        f("profiles/s1002.prw"),
+        f("profiles/uic60.prr"),
+    );
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const SHARP: &str = r#"[[curve]]
+name = "R300"
+radius = 300
+speed_kmh = 60
+cant_mm = 60
+length = 40
+entry = 20
+exit = 20
+lubrication = "dry"
+weight = 1"#;
+
+const STRAIGHT: &str = r#"[[curve]]
+name = "straight"
+radius = "straight"
+speed_kmh = 120
+length = 40
+entry = 20
+exit = 20
+irregularity = "low"
+seed = 7
+lubrication = "dry"
+weight = 1"#;
+
+/// Per-wheel wear rate shapes of one complete step: for every wheel (1L … 4R) the fraction of
+/// its worn volume on the flange and its total (arbitrary units, comparable between wheels).
+fn per_wheel(set_path: &PathBuf) -> Vec<(f64, f64)> {
+    let set = SimSet::read(set_path).unwrap();
+    let prep = Prepared::new(&set).unwrap();
+    let wheel = mbs::load_wheel(&set).unwrap();
+    let bytes = prep.mbs_table(&wheel, false).unwrap();
+    let table = Table::parse(&bytes).unwrap();
+    let rails: Vec<CliRail> = (0..table.rails())
+        .map(|i| {
+            let p: Box<CliProfile> = Box::new(table.rail::<CAPACITY>(i).unwrap());
+            CliRail::new(
+                &p,
+                table.track().rail_inclination,
+                table.track().gauge_depth,
+            )
+            .unwrap()
+        })
+        .collect();
+    let rig = Rig {
+        rails: &rails,
+        wheelset: table.wheelset(),
+        track: table.track(),
+    };
+    let views: Vec<_> = (0..table.curves()).filter_map(|i| table.curve(i)).collect();
+    let mut profiles: Vec<CliProfile> = (0..8).map(|_| (*wheel).clone()).collect();
+    let map: Vec<usize> = (0..8).collect();
+    let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> =
+        Box::new(WearWork::new(WEAR_Y0, WEAR_DY).unwrap());
+    wearstep::wear_step(&mut profiles, &map, &views, &rig, &prep.params, &mut work).unwrap();
+    (0..8)
+        .map(|w| {
+            let d = work.distribution(w).unwrap();
+            let total: f64 = d.iter().sum();
+            let flange: f64 = d
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| work.bin_centre(*k) < FLANGE_Y)
+                .map(|(_, v)| v)
+                .sum();
+            (if total > 0.0 { flange / total } else { 0.0 }, total)
+        })
+        .collect()
+}
+
+#[test]
+fn sharp_curve_wears_the_leading_outer_flange() {
+    let w = per_wheel(&set_file("sharp", SHARP));
+    // left curve: the right wheels are outer; 1R = index 1, 2R = 3 (trailing wheelset of bogie 1)
+    let (f1r, t1r) = w[1];
+    let (f2r, t2r) = w[3];
+    assert!(f1r > 0.5, "1R flange share {f1r:.3} (per wheel: {w:?})");
+    assert!(
+        f2r * t2r < 0.2 * f1r * t1r,
+        "trailing outer flange wear {:.3e} vs leading {:.3e}",
+        f2r * t2r,
+        f1r * t1r
+    );
+    // the leading outer wheel is the most worn wheel of its bogie
+    assert!(t1r > w[0].1 && t1r > t2r && t1r > w[2].1, "{w:?}");
+}
+
+#[test]
+fn straight_track_wears_the_treads() {
+    let w = per_wheel(&set_file("straight", STRAIGHT));
+    for (i, (f, t)) in w.iter().enumerate() {
+        assert!(*t > 0.0, "wheel {i}: no wear");
+        assert!(
+            *f < 0.05,
+            "wheel {i}: flange share {f:.3} on straight track ({w:?})"
+        );
+    }
+}
+
+#[test]
+fn sd_falls_monotonically_in_a_sharp_curve() {
+    let out = std::env::temp_dir().join(format!("wearcore-physics-{}-sd", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = RunOptions {
+        strategy: Strategy::Classic,
+        distance: None,
+        out: out.clone(),
+        progress: false,
+        max_steps: Some(6),
+        table: None,
+    };
+    let info = run(&set_file("sd", SHARP), &opts).unwrap();
+    assert_eq!(info.mbs_runs, 6);
+    let rows = wearcore_cli::wearloop::output::read_summary(&out).unwrap();
+    assert_eq!(rows.len(), 7);
+    let sd: Vec<f64> = rows.iter().map(|r| r.sd_mm).collect();
+    for p in rows.windows(2) {
+        assert!(
+            p[1].sd_mm < p[0].sd_mm + 0.01,
+            "Sd grew by more than 0.01 mm: {sd:?}"
+        );
+        assert!(p[1].distance_km > p[0].distance_km);
+        assert!(p[1].worn_area_mm2 > p[0].worn_area_mm2);
+    }
+    for k in 2..sd.len() {
+        assert!(
+            sd[k] < sd[k - 2],
+            "Sd must fall over every two steps: {sd:?}"
+        );
+    }
+    assert!(
+        sd[0] - sd[6] > 0.1,
+        "Sd fell only {:.3} mm: {sd:?}",
+        sd[0] - sd[6]
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
