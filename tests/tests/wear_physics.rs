@@ -12,7 +12,7 @@
 //! Per-wheel wear comes from the core wear step with one profile per wheel (`wheel_profile =
 //! 0..8`), on the look-up table `run` itself builds.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use wearcore::lut::Table;
 use wearcore::wearstep::{self, Rig, WearWork};
@@ -84,7 +84,7 @@ weight = 1"#;
 
 /// Per-wheel wear rate shapes of one complete step: for every wheel (1L … 4R) the fraction of
 /// its worn volume on the flange and its total (arbitrary units, comparable between wheels).
-fn per_wheel(set_path: &PathBuf) -> Vec<(f64, f64)> {
+fn per_wheel(set_path: &Path) -> Vec<(f64, f64)> {
     let set = SimSet::read(set_path).unwrap();
     let prep = Prepared::new(&set).unwrap();
     let wheel = mbs::load_wheel(&set).unwrap();
