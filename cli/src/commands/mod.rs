@@ -5,6 +5,7 @@
 pub mod compare;
 pub mod conicity;
 pub mod contact;
+pub mod critical;
 pub mod geometry;
 pub mod profile;
 pub mod run;
@@ -43,6 +44,8 @@ pub enum Command {
     Contact(Box<contact::ContactArgs>),
     /// Built-in vehicle–track simulation of the coach over one type curve (MBS output CSV).
     Simulate(Box<simulate::SimulateArgs>),
+    /// Nonlinear critical speed of the built-in coach on straight track.
+    CriticalSpeed(Box<critical::CriticalArgs>),
     /// The wear loop over a simulation set (classic or fast method, strategies).
     Run(Box<run::RunArgs>),
     /// Compare two wear runs (profiles, Sd/qR/conicity at matching distances, MBS runs, runtime).
@@ -78,6 +81,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Conicity(a) => conicity::run(&a),
         Command::Contact(a) => contact::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::CriticalSpeed(a) => critical::run(&a),
         Command::Run(a) => run::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Table(c) => table::run(c),
