@@ -264,6 +264,8 @@ fn rec(distance: f64, wheel: &'static str, eta: f64, n: f64, y: f64) -> SampleRe
             a: 5e-3,
             b: 4e-3,
         },
+        wheel_load: n,
+        rail_y: 0.0,
     }
 }
 
