@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use super::{emit, to_json, OutputArgs};
 use crate::wearloop::compare;
@@ -15,6 +15,10 @@ pub struct CompareArgs {
     pub a: PathBuf,
     /// Compared run directory.
     pub b: PathBuf,
+    /// Also write an SVG plot: Sd, qR and conicity of both runs against distance, and the
+    /// profile difference (max and RMS) at B's steps.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
     /// Output options.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -28,5 +32,11 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     } else {
         compare::text(&c)
     };
-    emit(a.output.out.as_deref(), &text)
+    emit(a.output.out.as_deref(), &text)?;
+    if let Some(svg) = &a.svg {
+        let doc = compare::svg(&c, &a.a, &a.b)?;
+        crate::formats::write_text(svg, &doc)
+            .with_context(|| format!("{}: cannot write", svg.display()))?;
+    }
+    Ok(())
 }

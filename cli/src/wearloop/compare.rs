@@ -87,7 +87,12 @@ fn a_at(dir: &Path, rows: &[StepSummary], d: f64) -> Result<Option<AtDistance>> 
     let j = rows
         .partition_point(|r| r.distance_km < d)
         .min(rows.len() - 1);
-    let (lo, hi) = if j == 0 { (0, 0) } else { (j - 1, j) };
+    // an exact distance match uses that step itself (no interpolation rounding)
+    let (lo, hi) = if j == 0 || rows[j].distance_km == d {
+        (j, j)
+    } else {
+        (j - 1, j)
+    };
     let (ra, rb) = (&rows[lo], &rows[hi]);
     let span = rb.distance_km - ra.distance_km;
     let t = if span > 0.0 {
@@ -236,4 +241,60 @@ pub fn text(c: &Comparison) -> String {
         ));
     }
     t
+}
+
+/// SVG of a comparison: Sd, qR and conicity of both runs against distance, and the profile
+/// difference (max, RMS; whole range) at B's step distances.
+pub fn svg(c: &Comparison, a: &Path, b: &Path) -> Result<String> {
+    use crate::plot::{charts_svg, Chart, Series};
+    let (sa, sb) = (read_summary(a)?, read_summary(b)?);
+    let name = |i: usize| c.strategies[i].clone();
+    let measure = |f: &dyn Fn(&StepSummary) -> Option<f64>, ylabel: &str| Chart {
+        xlabel: "running distance [km]".into(),
+        ylabel: ylabel.into(),
+        series: [&sa, &sb]
+            .iter()
+            .enumerate()
+            .map(|(i, rows)| Series {
+                label: name(i),
+                points: rows
+                    .iter()
+                    .map(|r| (r.distance_km, f(r).unwrap_or(f64::NAN)))
+                    .collect(),
+            })
+            .collect(),
+        markers: false,
+    };
+    let diff = Chart {
+        xlabel: "running distance [km]".into(),
+        ylabel: format!("profile difference {} − {} [mm]", name(1), name(0)),
+        series: vec![
+            Series {
+                label: "max |Δz|".into(),
+                points: c
+                    .matches
+                    .iter()
+                    .map(|m| (m.distance_km, m.profile.max_mm))
+                    .collect(),
+            },
+            Series {
+                label: "RMS Δz".into(),
+                points: c
+                    .matches
+                    .iter()
+                    .map(|m| (m.distance_km, m.profile.rms_mm))
+                    .collect(),
+            },
+        ],
+        markers: true,
+    };
+    Ok(charts_svg(
+        &format!("{} vs {}", name(1), name(0)),
+        &[
+            measure(&|r| Some(r.sd_mm), "Sd [mm]"),
+            measure(&|r| Some(r.qr_mm), "qR [mm]"),
+            measure(&|r| r.conicity, "tan γe (3 mm)"),
+            diff,
+        ],
+    ))
 }

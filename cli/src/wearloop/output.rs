@@ -280,8 +280,11 @@ fn write_svg(p: &Path, doc: &str) -> Result<()> {
 /// Linear interpolation of a polyline `points` (increasing y) at `y`; `None` outside.
 pub fn interp(points: &[[f64; 2]], y: f64) -> Option<f64> {
     let i = points.partition_point(|p| p[0] < y);
+    if let Some(p) = points.get(i).filter(|p| p[0] == y) {
+        return Some(p[1]); // on a knot: exact
+    }
     if i == 0 {
-        return points.first().filter(|p| p[0] == y).map(|p| p[1]);
+        return None;
     }
     let (a, b) = (points.get(i - 1)?, points.get(i)?);
     let t = (y - a[0]) / (b[0] - a[0]);

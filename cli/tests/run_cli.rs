@@ -1,0 +1,218 @@
+//! `wearcore-cli run` and `compare` through the binary, on `fixtures/simsets/short.toml`:
+//! the output directory's files and keys, strategies' MBS schedules, the modified method
+//! starting from a given table (`--table`: no MBS at all), `compare` of a run with itself (all
+//! differences exactly zero) and with another strategy, and the errors of bad arguments.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_wearcore-cli");
+
+fn fixture(rel: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../fixtures")).join(rel)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("run-cli");
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join(name);
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+fn cli(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("run wearcore-cli")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = cli(args);
+    assert!(
+        o.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn err(args: &[&str]) -> String {
+    let o = cli(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    String::from_utf8(o.stderr).unwrap()
+}
+
+fn json(path: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn run_writes_the_output_directory_and_compare_measures_the_difference() {
+    let set = fixture("simsets/short.toml");
+    let set = set.to_str().unwrap();
+    let a = tmp("classic");
+    let b = tmp("first-from-table");
+    ok(&[
+        "run",
+        set,
+        "--strategy",
+        "classic",
+        "--max-steps",
+        "2",
+        "--quiet",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    for f in [
+        "run.json",
+        "summary.json",
+        "summary.csv",
+        "table.lut",
+        "profiles/step_000.txt",
+        "profiles/step_002.prw",
+        "wear/step_002.csv",
+        "profiles.svg",
+        "wear.svg",
+        "measures.svg",
+    ] {
+        assert!(a.join(f).is_file(), "{f} missing");
+    }
+    let info = json(&a.join("run.json"));
+    assert_eq!(info["steps"], 2);
+    assert_eq!(info["mbs_runs"], 2);
+    let rows = json(&a.join("summary.json"));
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for key in [
+        "step",
+        "distance_km",
+        "max_wear_mm",
+        "worn_area_mm2",
+        "sd_mm",
+        "sh_mm",
+        "qr_mm",
+        "conicity",
+        "mbs_run",
+        "seconds",
+    ] {
+        assert!(rows[1].get(key).is_some(), "summary key {key}");
+    }
+    assert_eq!(rows[1]["mbs_run"], true);
+    assert!((rows[1]["max_wear_mm"].as_f64().unwrap() - 0.1).abs() < 1e-12);
+    // The modified method from the classic run's first table: no MBS run at all; its step 1
+    // equals the classic step 1 (same table, same profile) bit for bit.
+    let t1 = tmp("table1.lut");
+    ok(&["table", "build", set, t1.to_str().unwrap(), "--quiet"]);
+    ok(&[
+        "run",
+        set,
+        "--strategy",
+        "first",
+        "--table",
+        t1.to_str().unwrap(),
+        "--max-steps",
+        "2",
+        "--quiet",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    let ib = json(&b.join("run.json"));
+    assert_eq!(ib["mbs_runs"], 0);
+    let points = |dir: &std::path::Path| -> Vec<String> {
+        std::fs::read_to_string(dir.join("profiles/step_001.txt"))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(String::from)
+            .collect()
+    };
+    let pa = points(&a);
+    assert!(pa.len() > 1000);
+    assert!(
+        pa == points(&b),
+        "step-1 profiles of classic and first --table differ"
+    );
+    // compare: a run with itself is exactly zero; with the other strategy the step-2 profiles differ
+    let same: Value = serde_json::from_str(&ok(&[
+        "compare",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    for m in same["matches"].as_array().unwrap() {
+        assert_eq!(m["profile"]["max_mm"], 0.0);
+        assert_eq!(m["sd_diff_mm"], 0.0);
+    }
+    let svg = tmp("cmp.svg");
+    let c: Value = serde_json::from_str(&ok(&[
+        "compare",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--json",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]))
+    .unwrap();
+    assert_eq!(c["mbs_runs"][0], 2);
+    assert_eq!(c["mbs_runs"][1], 0);
+    let m = c["matches"].as_array().unwrap();
+    assert!(!m.is_empty());
+    assert_eq!(
+        m[0]["profile"]["max_mm"], 0.0,
+        "step 0 is the same initial profile"
+    );
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+}
+
+#[test]
+fn bad_arguments_are_clear_errors() {
+    let set = fixture("simsets/short.toml");
+    let set = set.to_str().unwrap();
+    let out = tmp("bad");
+    let e = err(&[
+        "run",
+        set,
+        "--strategy",
+        "sometimes",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        e.contains("unknown strategy") && e.contains("every:N"),
+        "{e}"
+    );
+    let e = err(&[
+        "run",
+        set,
+        "--distance=-5km",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(e.contains("--distance"), "{e}");
+    let e = err(&[
+        "run",
+        "/nonexistent/set.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(e.contains("/nonexistent/set.toml"), "{e}");
+    let e = err(&["compare", out.to_str().unwrap(), out.to_str().unwrap()]);
+    assert!(e.contains("run.json"), "{e}");
+    // a corrupted table given with --table
+    let bad = tmp("bad.lut");
+    std::fs::write(&bad, b"WCLUT\0\r\n garbage").unwrap();
+    let e = err(&[
+        "run",
+        set,
+        "--table",
+        bad.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(e.contains("look-up table"), "{e}");
+}
