@@ -483,6 +483,10 @@ pub struct WheelsetResult {
     pub wheel_loads: [f64; 2],
     /// Lateral rail displacement under the wheelset (0 on rigid track) \[m\].
     pub rail_y: f64,
+    /// Wheel–rail relative lateral displacement `y − y_rail − alignment(s)` \[m\]: the argument
+    /// of the contact geometry, reported as `eta` (method.md: "relative wheel–rail lateral
+    /// displacement").
+    pub y_rel: f64,
 }
 
 /// Error of a force evaluation whose wheelset left the contact table (flange climbing, or an
@@ -705,7 +709,8 @@ impl<'a> Vehicle<'a> {
         let r0 = p.geometry.nominal_radius;
         let b0 = p.geometry.contact_semi_spacing;
         let dq = au * self.mass_height / (8.0 * b0);
-        let state = self.tables.contact.lookup(y - rail.y - self.alignment(s));
+        let y_rel = y - rail.y - self.alignment(s);
+        let state = self.tables.contact.lookup(y_rel);
         // The lateral creepage refers to the nominal track: the rail's lateral velocity is not
         // subtracted (with the light rail body the creep damping 2 f22/(V m_r) would be a mode of
         // ≈ 5000 /s, far beyond the explicit step; docs/simulation.md "Track flexibility").
@@ -713,6 +718,7 @@ impl<'a> Vehicle<'a> {
             s,
             out_of_range: state.out_of_range,
             rail_y: rail.y,
+            y_rel,
             ..WheelsetResult::default()
         };
         // Loaded contacts of both wheels: (wheel, point, load, a, b).
@@ -1172,7 +1178,9 @@ pub struct SampleRecord {
     pub time: f64,
     /// Wheel name (`1L`, `1R`, …; leading wheelset first).
     pub wheel: &'static str,
-    /// Wheelset lateral displacement `y` ("eta") \[m\].
+    /// Wheel–rail relative lateral displacement ("eta"): the wheelset's lateral displacement
+    /// minus the rail's (flexible track) and minus the lateral alignment irregularity \[m\] — the
+    /// displacement the contact geometry sees (method.md, nomenclature).
     pub eta: f64,
     /// Wheelset yaw relative to the track \[rad\].
     pub yaw: f64,
@@ -1238,7 +1246,7 @@ fn push_records(
                     s: ws.s,
                     time,
                     wheel: WHEEL_NAMES[2 * w + k],
-                    eta: q[2 * w],
+                    eta: ws.y_rel,
                     yaw: q[2 * w + 1],
                     contact: i,
                     result: *c,
