@@ -18,6 +18,7 @@
 
 pub mod conicity;
 pub mod contact;
+pub mod estimator;
 pub mod fastsim;
 pub mod geometry;
 pub mod halfspace;

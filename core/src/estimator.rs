@@ -1,0 +1,1007 @@
+//! The onboard streaming wear estimator (issue 6 §1; docs/onboard.md, section "Estimator").
+//!
+//! An onboard monitoring unit sees a stream of [`UsageRecord`]s: running-distance increments
+//! with the speed, the track curvature (yaw-rate gyro or GNSS), the cant if known and the flange
+//! lubrication flag. The [`Estimator`] borrows a look-up table (bytes in flash, [`crate::lut`]),
+//! owns the wheel profile and its accumulated state in fixed memory, and
+//!
+//! 1. **classifies** every record to the nearest type curve of the table ([`classify`]) and adds
+//!    its distance to that curve's *measured* running distance `D_i` (instead of the table's
+//!    design weights, method.md §1.5);
+//! 2. when the **step criterion** is met, performs the simplified wear step of the fast method
+//!    (method.md §2, docs/wearstep.md) with the measured weights `D_i`: contact re-detection on
+//!    the current profile, Hertz, FASTSIM, Archard/Jendel, weighting, step scaling (method.md
+//!    §1.6) and the profile update (§1.7–§1.8);
+//! 3. answers queries: the profile, the accumulated wear depth, Sd/Sh/qR (EN 15313,
+//!    [`crate::measures`]), the EN 15302 conicity at 3 mm ([`crate::conicity`]), distances.
+//!
+//! # Classification metric
+//! For a record with curvature `κ`, speed `v`, cant `c` (NaN = unknown) and lubrication flag
+//! `l`, and type curve `i` with key `(κ_i, v_i, c_i)` and lubrication `l_i` (`true` if either
+//! side of the curve is [`Lubrication::ManMade`]):
+//!
+//! ```text
+//! d_i² = ((|κ| − |κ_i|)/s_κ)² + ((v − v_i)/s_v)² + [(|c| − |c_i|)/s_c]² + [l ≠ l_i]·p_l
+//! ```
+//!
+//! with the scales `s_κ = 1/1000 m⁻¹`, `s_v = 10 m/s`, `s_c = 50 mm` and the lubrication
+//! penalty `p_l = 1` ([`ClassifyParams`]); the cant term is left out when the cant is unknown.
+//! The record goes to the curve of smallest `d_i`. **Curve direction**: the metric uses
+//! `|κ|` (and `|c|`): a right-hand curve is classified like the left-hand type curve of the same
+//! radius. The estimator keeps *one* profile for all wheels and averages the wear over them
+//! (docs/wearstep.md, "Profiles shared by wheels"); a right curve wears the mirrored wheels as a
+//! left curve wears the others, so for a mirror-symmetric vehicle the mean over all wheels is
+//! the same: the table is treated as a symmetric network (method.md §1.1).
+//!
+//! **Ties** (several curves at exactly the same smallest `d_i`, e.g. the same curve on a rail
+//! mix or a friction mix, which differ only in the rail index or friction): the record's
+//! distance `s` is split over the tied curves in proportion to their design weights,
+//! `D_i += s · (ω_i / Σ_tied ω_j)` (equal shares if the tied weights sum to 0); the tied curves
+//! are returned as the bit mask [`Classified::members`].
+//!
+//! **Outside the table's range**: the nearest curve is still used; the record is counted in
+//! [`Estimator::out_of_range`] if its `|κ|`, `v` or (known) `|c|` lies outside the range
+//! `[min_i − m·s, max_i + m·s]` spanned by the table's curves, with the margin `m = 0.5` scale
+//! units ([`ClassifyParams::range_margin`]).
+//!
+//! # Bad records
+//! A record is rejected — counted in [`Estimator::rejected`], nothing else changes (checked bit
+//! for bit on the saved state) — if a value is non-finite (the cant may be NaN = unknown, not
+//! ±∞), the distance is negative, the speed is `≤ 0` or `> 150 m/s`, `|κ| > 1/50 m⁻¹`,
+//! `|cant| > 0.2 m`, or the lubrication flag is not 0 or 1.
+//!
+//! # Step criterion
+//! `D_i` is the measured running distance of curve `i` not yet worn into the profile, `ΣD` its
+//! sum. `L_pred` is the predicted depth-limited step distance:
+//! - at the first accepted record it is computed once with the table's **design** weights: a
+//!   wear step (on a copy of the profile) with [`WearStepParams`] as given; `L_pred = L` if the
+//!   step was depth-limited, `L · depth_limit / max_depth` if it was distance-limited;
+//! - after every step, the same rule on that step's [`StepReport`].
+//!
+//! When `ΣD ≥ min(L_pred, distance_limit)` (and `ΣD > 0`) after adding a record, the estimator
+//! runs one wear step with the weights `D_i` ([`wearstep::accumulate_curve`] for every curve in
+//! table order, then [`wearstep::apply_step`], i.e. exactly [`wearstep::wear_step_weighted`])
+//! and `distance_limit = min(params.distance_limit, ΣD)`. The step covers `L = report.distance`
+//! metres: if `L < ΣD` (depth-limited earlier than predicted, or a record longer than the
+//! distance limit) the remainder is carried over, every `D_i ← D_i · (ΣD − L)/ΣD`; otherwise all
+//! `D_i ← 0`. Nothing measured is lost. At most one step runs per [`Estimator::push`]; a
+//! remainder that still meets the criterion steps at the next record (a record of distance 0 is
+//! valid and may be used to flush).
+//!
+//! A failed push (`Err`: a wear-step, contact or table error) leaves the estimator unchanged
+//! bit for bit (the wear step stores the profile only on success); the record is not counted.
+//!
+//! # Accumulated wear
+//! [`Estimator::max_wear`] is the sum of the steps' largest depths `Σ max_depth`: an upper
+//! bound of the deepest accumulated wear, equal to it while every step's deepest point is at the
+//! same place (the accumulated distribution itself is not kept: it would need the wear grid's
+//! size in the estimator).
+//!
+//! # Memory, determinism
+//! No heap, no recursion, no panics. The estimator holds the parsed table (a borrow), one
+//! [`Profile<N>`], `2 × MAX_CURVES` distances and counters. The caller owns the scratch
+//! [`EstimatorWork`] (wear-step workspace, mounted rails, a contact workspace for the conicity).
+//! All arithmetic is in a fixed order with [`crate::math`], so host and Cortex-M agree bit for
+//! bit; [`Estimator::save`] / [`Estimator::restore`] (A/B slots of [`crate::state`]) continue a
+//! run bit-identically.
+
+use serde::{Deserialize, Serialize};
+
+use crate::conicity::{self, ConicityError, DeltaR};
+use crate::contact::{ContactError, ContactGeometry, ContactWork, DetectionParams, MountedRail};
+use crate::geometry::{self, LateralGrid};
+use crate::lut::{LutError, Table};
+use crate::math;
+use crate::mbs::CurveSamples;
+use crate::measures::{self, MeasureError, WheelMeasures};
+use crate::profile::{Profile, ProfileError, ProfileKind};
+use crate::state::{self, StateError};
+use crate::wear::Lubrication;
+use crate::wearstep::{self, Rig, StepReport, WearStepError, WearStepParams, WearWork};
+
+/// Largest number of type curves of a table the estimator accepts.
+pub const MAX_CURVES: usize = 32;
+/// Largest number of rail profiles of a table the estimator accepts.
+pub const MAX_RAILS: usize = 4;
+/// Largest number of wheels per sample of a table (as [`crate::lut`] allows).
+pub const MAX_WHEELS: usize = 64;
+/// Largest accepted speed \[m/s\] (540 km/h).
+pub const MAX_SPEED: f64 = 150.0;
+/// Largest accepted `|curvature|` \[1/m\] (radius 50 m).
+pub const MAX_CURVATURE: f64 = 1.0 / 50.0;
+/// Largest accepted `|cant|` \[m\].
+pub const MAX_CANT: f64 = 0.2;
+/// Amplitude of [`Estimator::conicity`] \[m\] (EN 15302's usual 3 mm).
+pub const CONICITY_AMPLITUDE: f64 = 3e-3;
+/// Lateral grid of the Δr function of [`Estimator::conicity`]: ±10 mm every 0.1 mm (as the CLI).
+pub const DR_GRID: LateralGrid = LateralGrid {
+    from: -10e-3,
+    to: 10e-3,
+    step: 0.1e-3,
+};
+/// Number of positions of [`DR_GRID`].
+const DR_LEN: usize = 201;
+/// Version of the estimator's state payload (inside a [`crate::state`] slot).
+pub const STATE_VERSION: u8 = 1;
+
+/// One input record as the onboard unit sees it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UsageRecord {
+    /// Running-distance increment since the previous record \[m\] (≥ 0).
+    pub distance: f64,
+    /// Speed \[m/s\] (> 0).
+    pub speed: f64,
+    /// Track curvature `1/R` \[1/m\], signed (+ = curve to the left), 0 on straight track.
+    pub curvature: f64,
+    /// Cant (superelevation) \[m\]; NaN = unknown.
+    pub cant: f64,
+    /// 1 if flange lubrication is active, else 0.
+    pub lubricated: u8,
+}
+
+/// Why a record was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordError {
+    /// Distance, speed or curvature not finite, or the cant infinite.
+    NonFinite,
+    /// Negative distance increment.
+    NegativeDistance,
+    /// Speed `≤ 0` or above [`MAX_SPEED`].
+    Speed,
+    /// `|curvature|` above [`MAX_CURVATURE`].
+    Curvature,
+    /// `|cant|` above [`MAX_CANT`].
+    Cant,
+    /// Lubrication flag other than 0 or 1.
+    Lubrication,
+}
+
+impl core::fmt::Display for RecordError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let s = match self {
+            RecordError::NonFinite => "record: non-finite value",
+            RecordError::NegativeDistance => "record: negative distance increment",
+            RecordError::Speed => "record: speed not in (0, 150] m/s",
+            RecordError::Curvature => "record: |curvature| above 1/50 1/m",
+            RecordError::Cant => "record: |cant| above 0.2 m",
+            RecordError::Lubrication => "record: lubrication flag not 0 or 1",
+        };
+        f.write_str(s)
+    }
+}
+
+/// Check a record against the limits of the module docs.
+pub fn validate_record(rec: &UsageRecord) -> Result<(), RecordError> {
+    if !(rec.distance.is_finite() && rec.speed.is_finite() && rec.curvature.is_finite())
+        || rec.cant.is_infinite()
+    {
+        return Err(RecordError::NonFinite);
+    }
+    if rec.distance < 0.0 {
+        return Err(RecordError::NegativeDistance);
+    }
+    if !(rec.speed > 0.0 && rec.speed <= MAX_SPEED) {
+        return Err(RecordError::Speed);
+    }
+    if math::abs(rec.curvature) > MAX_CURVATURE {
+        return Err(RecordError::Curvature);
+    }
+    if !rec.cant.is_nan() && math::abs(rec.cant) > MAX_CANT {
+        return Err(RecordError::Cant);
+    }
+    if rec.lubricated > 1 {
+        return Err(RecordError::Lubrication);
+    }
+    Ok(())
+}
+
+/// Scales of the classification metric (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClassifyParams {
+    /// Curvature scale `s_κ` \[1/m\] (default 1/1000).
+    pub curvature_scale: f64,
+    /// Speed scale `s_v` \[m/s\] (default 10).
+    pub speed_scale: f64,
+    /// Cant scale `s_c` \[m\] (default 0.05).
+    pub cant_scale: f64,
+    /// Added to `d²` when the lubrication flag differs from the curve's (default 1).
+    pub lubrication_penalty: f64,
+    /// Margin of the table's range, in scale units (default 0.5).
+    pub range_margin: f64,
+}
+
+impl Default for ClassifyParams {
+    fn default() -> Self {
+        Self {
+            curvature_scale: 1e-3,
+            speed_scale: 10.0,
+            cant_scale: 0.05,
+            lubrication_penalty: 1.0,
+            range_margin: 0.5,
+        }
+    }
+}
+
+impl ClassifyParams {
+    fn is_valid(&self) -> bool {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let nonneg = |v: f64| v.is_finite() && v >= 0.0;
+        pos(self.curvature_scale)
+            && pos(self.speed_scale)
+            && pos(self.cant_scale)
+            && nonneg(self.lubrication_penalty)
+            && nonneg(self.range_margin)
+    }
+}
+
+/// Result of [`classify`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Classified {
+    /// Index of the nearest type curve (the lowest index among ties).
+    pub curve: usize,
+    /// Bit `i` set for every curve at the same (smallest) distance; the record's distance is
+    /// split over them by design weight (module docs).
+    pub members: u32,
+    /// Metric distance `d` of the nearest curve (scale units).
+    pub metric: f64,
+    /// The record lies outside the table's range (module docs).
+    pub out_of_range: bool,
+}
+
+fn curve_lubricated(l: [Lubrication; 2]) -> bool {
+    l.iter().any(|s| *s == Lubrication::ManMade)
+}
+
+/// Nearest type curve of `table` to `rec` (metric, direction, ties and range: module docs).
+/// Only the first [`MAX_CURVES`] curves are considered. Errors: the record is invalid
+/// ([`validate_record`]); invalid `p` is reported as [`RecordError::NonFinite`].
+pub fn classify(
+    table: &Table<'_>,
+    rec: &UsageRecord,
+    p: &ClassifyParams,
+) -> Result<Classified, RecordError> {
+    validate_record(rec)?;
+    if !p.is_valid() {
+        return Err(RecordError::NonFinite);
+    }
+    let kappa = math::abs(rec.curvature);
+    let cant_known = !rec.cant.is_nan();
+    let cant = math::abs(rec.cant);
+    let lub = rec.lubricated == 1;
+    let mut best: Option<(usize, f64)> = None;
+    let mut members = 0u32;
+    // range box: [min, max] of |κ|, v, |c|
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let n = table.curves().min(MAX_CURVES);
+    for i in 0..n {
+        let Some(info) = table.curve_info(i) else {
+            continue;
+        };
+        let k = info.key;
+        let vals = [math::abs(k.curvature), k.speed, math::abs(k.cant)];
+        for ((l, h), v) in lo.iter_mut().zip(hi.iter_mut()).zip(vals) {
+            *l = l.min(v);
+            *h = h.max(v);
+        }
+        let dk = (kappa - vals[0]) / p.curvature_scale;
+        let dv = (rec.speed - vals[1]) / p.speed_scale;
+        let mut d2 = dk * dk + dv * dv;
+        if cant_known {
+            let dc = (cant - vals[2]) / p.cant_scale;
+            d2 += dc * dc;
+        }
+        if lub != curve_lubricated(k.lubrication) {
+            d2 += p.lubrication_penalty;
+        }
+        match best {
+            Some((_, b)) if d2 > b => {}
+            Some((_, b)) if d2 == b => members |= 1u32 << i,
+            _ => {
+                best = Some((i, d2));
+                members = 1u32 << i;
+            }
+        }
+    }
+    let (curve, d2) = best.ok_or(RecordError::NonFinite)?;
+    let outside = |v: f64, j: usize, s: f64| {
+        let (l, h) = (
+            lo.get(j).copied().unwrap_or(0.0),
+            hi.get(j).copied().unwrap_or(0.0),
+        );
+        v < l - p.range_margin * s || v > h + p.range_margin * s
+    };
+    let out_of_range = outside(kappa, 0, p.curvature_scale)
+        || outside(rec.speed, 1, p.speed_scale)
+        || (cant_known && outside(cant, 2, p.cant_scale));
+    Ok(Classified {
+        curve,
+        members,
+        metric: math::sqrt(d2),
+        out_of_range,
+    })
+}
+
+/// Share of a record's distance that goes to each member of a classification:
+/// `out[i] = s · (ω_i / Σ_members ω_j)` for members (sum in index order), 0 otherwise; equal
+/// shares `s / count` if the members' weights sum to 0.
+pub fn split_distance(table: &Table<'_>, c: &Classified, s: f64, out: &mut [f64; MAX_CURVES]) {
+    let member = |i: usize| i < 32 && (c.members >> i) & 1 == 1;
+    let weight = |i: usize| {
+        table
+            .curve_info(i)
+            .map(|x| x.weight)
+            .filter(|w| w.is_finite() && *w >= 0.0)
+            .unwrap_or(0.0)
+    };
+    let mut sum = 0.0;
+    let mut count = 0u32;
+    for i in 0..MAX_CURVES {
+        if member(i) {
+            sum += weight(i);
+            count += 1;
+        }
+    }
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = if !member(i) {
+            0.0
+        } else if sum > 0.0 {
+            s * (weight(i) / sum)
+        } else {
+            s / count.max(1) as f64
+        };
+    }
+}
+
+/// Parameters of the estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EstimatorParams {
+    /// Wear-step parameters (depth and distance limits, smoothing, material, wear maps, …).
+    pub step: WearStepParams,
+    /// Classification metric.
+    pub classify: ClassifyParams,
+}
+
+/// Why an estimator operation failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EstimatorError {
+    /// The look-up table does not parse, or a rail of it does not fit `Profile<N>`.
+    Table(LutError),
+    /// The table has more than [`MAX_CURVES`] type curves.
+    TooManyCurves {
+        /// Curves in the table.
+        curves: usize,
+    },
+    /// The table has more than [`MAX_RAILS`] rails.
+    TooManyRails {
+        /// Rails in the table.
+        rails: usize,
+    },
+    /// The table has more than [`MAX_WHEELS`] wheels.
+    TooManyWheels {
+        /// Wheels in the table.
+        wheels: usize,
+    },
+    /// Invalid parameters (classification scales, depth or distance limit).
+    InvalidParams,
+    /// The profile is not a wheel profile, or could not be rebuilt.
+    InvalidProfile(Option<ProfileError>),
+    /// The wear step (or the workspace set-up) failed.
+    Step(WearStepError),
+    /// Mounting a rail or the contact solution of the conicity failed.
+    Contact(ContactError),
+    /// Sd/Sh/qR could not be evaluated.
+    Measures(MeasureError),
+    /// The conicity could not be evaluated.
+    Conicity(ConicityError),
+    /// Saving or restoring the state slots failed.
+    State(StateError),
+    /// The restored state was saved with another table (length or payload CRC differ).
+    TableMismatch,
+    /// The restored state decodes but is inconsistent (version, counts, non-finite values).
+    BadState,
+}
+
+impl core::fmt::Display for EstimatorError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        use EstimatorError as E;
+        match self {
+            E::Table(e) => write!(f, "estimator: look-up table: {e}"),
+            E::TooManyCurves { curves } => write!(
+                f,
+                "estimator: table has {curves} type curves, at most {MAX_CURVES} supported"
+            ),
+            E::TooManyRails { rails } => write!(
+                f,
+                "estimator: table has {rails} rails, at most {MAX_RAILS} supported"
+            ),
+            E::TooManyWheels { wheels } => write!(
+                f,
+                "estimator: table has {wheels} wheels, at most {MAX_WHEELS} supported"
+            ),
+            E::InvalidParams => write!(f, "estimator: invalid parameters"),
+            E::InvalidProfile(Some(e)) => write!(f, "estimator: invalid profile: {e}"),
+            E::InvalidProfile(None) => write!(f, "estimator: not a wheel profile"),
+            E::Step(e) => write!(f, "estimator: {e}"),
+            E::Contact(e) => write!(f, "estimator: contact: {e}"),
+            E::Measures(e) => write!(f, "estimator: Sd/Sh/qR: {e}"),
+            E::Conicity(e) => write!(f, "estimator: conicity: {e}"),
+            E::State(e) => write!(f, "estimator: state: {e}"),
+            E::TableMismatch => write!(f, "estimator: state was saved with another table"),
+            E::BadState => write!(f, "estimator: restored state is inconsistent"),
+        }
+    }
+}
+
+/// What one [`Estimator::push`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    /// The record was classified and accumulated (no wear step).
+    Accumulated {
+        /// Nearest type curve.
+        curve: usize,
+    },
+    /// The record was accumulated and a wear step ran.
+    WearStep {
+        /// The step's report.
+        report: StepReport,
+    },
+    /// The record was rejected (counted; nothing else changed).
+    Rejected(RecordError),
+}
+
+/// Caller-provided scratch of the estimator: the wear-step workspace, the mounted rails of the
+/// table and a contact workspace for the conicity. Holds no state that must be saved.
+#[derive(Clone)]
+pub struct EstimatorWork<const N: usize, const M: usize> {
+    wear: WearWork<N, M>,
+    rails: heapless::Vec<MountedRail<N>, MAX_RAILS>,
+    /// `(payload CRC, header CRC, length)` of the table the rails were mounted from.
+    mounted: Option<(u32, u32, usize)>,
+    contact: ContactWork<1024, 1024>,
+}
+
+impl<const N: usize, const M: usize> EstimatorWork<N, M> {
+    /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (see [`WearWork::new`]; the CLI
+    /// uses `y0 = −0.070`, `dy = 0.1 mm`, `M = 1301`).
+    pub fn new(y0: f64, dy: f64) -> Result<Self, EstimatorError> {
+        Ok(Self {
+            wear: WearWork::new(y0, dy).map_err(EstimatorError::Step)?,
+            rails: heapless::Vec::new(),
+            mounted: None,
+            contact: ContactWork::new(),
+        })
+    }
+
+    /// The wear-step workspace (e.g. [`WearWork::distribution`] of the last step).
+    pub fn wear(&self) -> &WearWork<N, M> {
+        &self.wear
+    }
+
+    /// Mount the table's rails (once per table).
+    fn mount(&mut self, table: &Table<'_>) -> Result<(), EstimatorError> {
+        let key = (table.payload_crc(), table.header_crc(), table.len());
+        if self.mounted == Some(key) {
+            return Ok(());
+        }
+        self.mounted = None;
+        self.rails.clear();
+        let tr = table.track();
+        for i in 0..table.rails() {
+            let p: Profile<N> = table.rail(i).map_err(EstimatorError::Table)?;
+            let m = MountedRail::new(&p, tr.rail_inclination, tr.gauge_depth)
+                .map_err(EstimatorError::Contact)?;
+            self.rails
+                .push(m)
+                .map_err(|_| EstimatorError::TooManyRails {
+                    rails: table.rails(),
+                })?;
+        }
+        self.mounted = Some(key);
+        Ok(())
+    }
+}
+
+/// The streaming estimator (module docs). `N` is the profile capacity (also of the table's
+/// rails).
+#[derive(Clone)]
+pub struct Estimator<'t, const N: usize> {
+    table: Table<'t>,
+    params: EstimatorParams,
+    profile: Profile<N>,
+    /// `D_i`: measured distance per curve not yet worn into the profile \[m\].
+    pending: [f64; MAX_CURVES],
+    /// Measured distance per curve since the start \[m\].
+    total: [f64; MAX_CURVES],
+    distance: f64,
+    l_pred: Option<f64>,
+    max_wear: f64,
+    steps: u32,
+    records: u32,
+    out_of_range: u32,
+    rejected: u32,
+}
+
+impl<const N: usize> core::fmt::Debug for Estimator<'_, N> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Estimator")
+            .field("steps", &self.steps)
+            .field("distance", &self.distance)
+            .field("records", &self.records)
+            .field("rejected", &self.rejected)
+            .finish()
+    }
+}
+
+/// Serialised state (borrowing, for [`Estimator::save`]).
+#[derive(Serialize)]
+struct StateRef<'a> {
+    version: u8,
+    table_len: u32,
+    table_crc: u32,
+    kind: ProfileKind,
+    y: &'a [f64],
+    z: &'a [f64],
+    pending: &'a [f64],
+    total: &'a [f64],
+    distance: f64,
+    l_pred: Option<f64>,
+    max_wear: f64,
+    steps: u32,
+    records: u32,
+    out_of_range: u32,
+    rejected: u32,
+}
+
+/// Serialised state (owned, for [`Estimator::restore`]); same encoding as [`StateRef`].
+#[derive(Deserialize)]
+struct StateOwned<const N: usize> {
+    version: u8,
+    table_len: u32,
+    table_crc: u32,
+    kind: ProfileKind,
+    y: heapless::Vec<f64, N>,
+    z: heapless::Vec<f64, N>,
+    pending: heapless::Vec<f64, MAX_CURVES>,
+    total: heapless::Vec<f64, MAX_CURVES>,
+    distance: f64,
+    l_pred: Option<f64>,
+    max_wear: f64,
+    steps: u32,
+    records: u32,
+    out_of_range: u32,
+    rejected: u32,
+}
+
+fn parse_table(bytes: &[u8]) -> Result<Table<'_>, EstimatorError> {
+    let table = Table::parse(bytes).map_err(EstimatorError::Table)?;
+    if table.curves() > MAX_CURVES {
+        return Err(EstimatorError::TooManyCurves {
+            curves: table.curves(),
+        });
+    }
+    if table.rails() > MAX_RAILS {
+        return Err(EstimatorError::TooManyRails {
+            rails: table.rails(),
+        });
+    }
+    if table.wheels() > MAX_WHEELS {
+        return Err(EstimatorError::TooManyWheels {
+            wheels: table.wheels(),
+        });
+    }
+    Ok(table)
+}
+
+fn check_params(p: &EstimatorParams) -> Result<(), EstimatorError> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    if p.classify.is_valid() && pos(p.step.depth_limit) && pos(p.step.distance_limit) {
+        Ok(())
+    } else {
+        Err(EstimatorError::InvalidParams)
+    }
+}
+
+/// All wheels on profile 0.
+const WHEEL_MAP: [usize; MAX_WHEELS] = [0; MAX_WHEELS];
+
+/// The predicted depth-limited distance of a step (module docs, "Step criterion").
+fn predicted(report: &StepReport, depth_limit: f64) -> f64 {
+    if report.limited_by_distance && report.max_depth > 0.0 {
+        report.distance * depth_limit / report.max_depth
+    } else {
+        report.distance
+    }
+}
+
+impl<'t, const N: usize> Estimator<'t, N> {
+    /// A new estimator on the table `table` (parsed and validated here) starting from `profile`
+    /// (a wheel profile, copied).
+    pub fn new(
+        table: &'t [u8],
+        profile: &Profile<N>,
+        params: EstimatorParams,
+    ) -> Result<Self, EstimatorError> {
+        let table = parse_table(table)?;
+        check_params(&params)?;
+        if profile.kind() != ProfileKind::Wheel {
+            return Err(EstimatorError::InvalidProfile(None));
+        }
+        Ok(Self {
+            table,
+            params,
+            profile: profile.clone(),
+            pending: [0.0; MAX_CURVES],
+            total: [0.0; MAX_CURVES],
+            distance: 0.0,
+            l_pred: None,
+            max_wear: 0.0,
+            steps: 0,
+            records: 0,
+            out_of_range: 0,
+            rejected: 0,
+        })
+    }
+
+    /// The parsed table.
+    pub fn table(&self) -> &Table<'t> {
+        &self.table
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &EstimatorParams {
+        &self.params
+    }
+
+    fn wheels(&self) -> &'static [usize] {
+        WHEEL_MAP.get(..self.table.wheels()).unwrap_or(&[])
+    }
+
+    /// Accumulate every curve with the weights `w` into `work` (curve order of the table).
+    fn accumulate<const M: usize>(
+        &self,
+        w: &[f64; MAX_CURVES],
+        work: &mut EstimatorWork<N, M>,
+        params: &WearStepParams,
+    ) -> Result<(), EstimatorError> {
+        let rig = Rig {
+            rails: &work.rails,
+            wheelset: self.table.wheelset(),
+            track: self.table.track(),
+        };
+        work.wear.clear();
+        for (i, &wi) in w.iter().enumerate().take(self.table.curves()) {
+            let view = self
+                .table
+                .curve(i)
+                .ok_or(EstimatorError::Table(LutError::Count {
+                    what: "curve index",
+                    value: i,
+                }))?;
+            wearstep::accumulate_curve(
+                core::slice::from_ref(&self.profile),
+                self.wheels(),
+                i,
+                &view,
+                wi,
+                &rig,
+                params,
+                &mut work.wear,
+            )
+            .map_err(EstimatorError::Step)?;
+        }
+        Ok(())
+    }
+
+    /// `L_pred` from a wear step with the design weights on a copy of the profile.
+    fn predict<const M: usize>(
+        &self,
+        work: &mut EstimatorWork<N, M>,
+    ) -> Result<f64, EstimatorError> {
+        let mut w = [0.0; MAX_CURVES];
+        for (i, o) in w.iter_mut().enumerate().take(self.table.curves()) {
+            *o = self.table.curve(i).map(|c| c.info().weight).unwrap_or(0.0);
+        }
+        let params = self.params.step;
+        self.accumulate(&w, work, &params)?;
+        let mut copy = [self.profile.clone()];
+        let report = wearstep::apply_step(&mut copy, &params, &mut work.wear)
+            .map_err(EstimatorError::Step)?;
+        Ok(predicted(&report, params.depth_limit))
+    }
+
+    /// Feed one record: reject it, or classify and accumulate it and run a wear step if the
+    /// criterion is met (module docs). On `Err` nothing changed.
+    pub fn push<const M: usize>(
+        &mut self,
+        rec: &UsageRecord,
+        work: &mut EstimatorWork<N, M>,
+    ) -> Result<Event, EstimatorError> {
+        let c = match classify(&self.table, rec, &self.params.classify) {
+            Ok(c) => c,
+            Err(e) => {
+                self.rejected = self.rejected.saturating_add(1);
+                return Ok(Event::Rejected(e));
+            }
+        };
+        work.mount(&self.table)?;
+        let l_pred = match self.l_pred {
+            Some(l) => l,
+            None => self.predict(work)?,
+        };
+        let mut share = [0.0; MAX_CURVES];
+        split_distance(&self.table, &c, rec.distance, &mut share);
+        let mut pending = self.pending;
+        for (p, s) in pending.iter_mut().zip(share.iter()) {
+            *p += s;
+        }
+        let sum: f64 = pending.iter().sum();
+        let limit = self.params.step.distance_limit;
+        let mut event = Event::Accumulated { curve: c.curve };
+        let mut new_l_pred = l_pred;
+        let mut new_wear = self.max_wear;
+        let mut new_steps = self.steps;
+        if sum > 0.0 && sum >= l_pred.min(limit) {
+            let params = WearStepParams {
+                distance_limit: limit.min(sum),
+                ..self.params.step
+            };
+            self.accumulate(&pending, work, &params)?;
+            let report = wearstep::apply_step(
+                core::slice::from_mut(&mut self.profile),
+                &params,
+                &mut work.wear,
+            )
+            .map_err(EstimatorError::Step)?;
+            // (the profile is stored: nothing below can fail)
+            let l = report.distance;
+            if l < sum {
+                let f = (sum - l) / sum;
+                for p in pending.iter_mut() {
+                    *p *= f;
+                }
+            } else {
+                pending = [0.0; MAX_CURVES];
+            }
+            new_l_pred = predicted(&report, self.params.step.depth_limit);
+            new_wear += report.max_depth;
+            new_steps = new_steps.saturating_add(1);
+            event = Event::WearStep { report };
+        }
+        self.pending = pending;
+        for (t, s) in self.total.iter_mut().zip(share.iter()) {
+            *t += s;
+        }
+        self.distance += rec.distance;
+        self.l_pred = Some(new_l_pred);
+        self.max_wear = new_wear;
+        self.steps = new_steps;
+        self.records = self.records.saturating_add(1);
+        if c.out_of_range {
+            self.out_of_range = self.out_of_range.saturating_add(1);
+        }
+        Ok(event)
+    }
+
+    /// The current wheel profile.
+    pub fn profile(&self) -> &Profile<N> {
+        &self.profile
+    }
+    /// Wear steps performed.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+    /// Accepted records.
+    pub fn records(&self) -> u32 {
+        self.records
+    }
+    /// Total running distance of the accepted records \[m\].
+    pub fn distance(&self) -> f64 {
+        self.distance
+    }
+    /// Measured distance not yet worn into the profile, `ΣD_i` \[m\] (the distance since the
+    /// last step plus any carried-over remainder).
+    pub fn distance_since_step(&self) -> f64 {
+        self.pending.iter().sum()
+    }
+    /// Accumulated wear depth `Σ max_depth` of the steps \[m\] (module docs).
+    pub fn max_wear(&self) -> f64 {
+        self.max_wear
+    }
+    /// Rejected records.
+    pub fn rejected(&self) -> u32 {
+        self.rejected
+    }
+    /// Accepted records outside the table's range.
+    pub fn out_of_range(&self) -> u32 {
+        self.out_of_range
+    }
+    /// Measured running distance classified to curve `i` since the start \[m\].
+    pub fn curve_distance(&self, i: usize) -> Option<f64> {
+        if i < self.table.curves() {
+            self.total.get(i).copied()
+        } else {
+            None
+        }
+    }
+    /// `D_i`: measured distance of curve `i` not yet worn into the profile \[m\].
+    pub fn pending_distance(&self, i: usize) -> Option<f64> {
+        if i < self.table.curves() {
+            self.pending.get(i).copied()
+        } else {
+            None
+        }
+    }
+    /// The predicted depth-limited step distance `L_pred` \[m\] (`None` before the first
+    /// accepted record).
+    pub fn predicted_step(&self) -> Option<f64> {
+        self.l_pred
+    }
+
+    /// Sd, Sh, qR of the current profile (EN 15313, [`measures::wheel_measures`]).
+    pub fn measures(&self) -> Result<WheelMeasures, EstimatorError> {
+        let p = &self.profile;
+        measures::wheel_measures(|y| p.height(y).unwrap_or(f64::NAN), p.y_min(), p.y_max())
+            .map_err(EstimatorError::Measures)
+    }
+
+    /// EN 15302 equivalent conicity at 3 mm of the current profile (both wheels) on the table's
+    /// rail 0, Δr on [`DR_GRID`], default contact detection (as `wearcore-cli run` reports it).
+    pub fn conicity<const M: usize>(
+        &self,
+        work: &mut EstimatorWork<N, M>,
+    ) -> Result<f64, EstimatorError> {
+        work.mount(&self.table)?;
+        let EstimatorWork { rails, contact, .. } = work;
+        let rail = rails
+            .first()
+            .ok_or(EstimatorError::TooManyRails { rails: 0 })?;
+        let p = &self.profile;
+        let track = self.table.track();
+        let geo = ContactGeometry::new(
+            [p, p],
+            [rail, rail],
+            self.table.wheelset(),
+            &track,
+            DetectionParams::default(),
+        )
+        .map_err(EstimatorError::Contact)?;
+        let mut dr = [0.0; DR_LEN];
+        let n = geometry::delta_r_table(&geo, &DR_GRID, contact, &mut dr)
+            .map_err(|(_, e)| EstimatorError::Contact(e))?;
+        let d = DeltaR::new(dr.get(..n).unwrap_or(&[]), DR_GRID.from, DR_GRID.step)
+            .map_err(EstimatorError::Conicity)?;
+        conicity::equivalent_conicity(&d, CONICITY_AMPLITUDE)
+            .map(|c| c.tan_gamma_e)
+            .map_err(EstimatorError::Conicity)
+    }
+
+    /// Serialise the state into `slot` with sequence number `seq` ([`state::save`]); returns the
+    /// record length. Saved: table identity, profile points, `D_i`, per-curve totals, distance,
+    /// `L_pred`, accumulated wear, counters. Not saved: the parameters (pass the same ones to
+    /// [`Estimator::restore`]).
+    pub fn save(&self, seq: u32, slot: &mut [u8]) -> Result<usize, EstimatorError> {
+        let n = self.table.curves();
+        let s = StateRef {
+            version: STATE_VERSION,
+            table_len: self.table.len() as u32,
+            table_crc: self.table.payload_crc(),
+            kind: self.profile.kind(),
+            y: self.profile.y(),
+            z: self.profile.z(),
+            pending: self.pending.get(..n).unwrap_or(&[]),
+            total: self.total.get(..n).unwrap_or(&[]),
+            distance: self.distance,
+            l_pred: self.l_pred,
+            max_wear: self.max_wear,
+            steps: self.steps,
+            records: self.records,
+            out_of_range: self.out_of_range,
+            rejected: self.rejected,
+        };
+        state::save(&s, seq, slot).map_err(EstimatorError::State)
+    }
+
+    /// Restore the newest valid state of the slots `a`, `b` ([`state::restore`]) on `table`
+    /// (must be the table it was saved with) with `params`; returns the estimator and the
+    /// sequence number of the restored record.
+    pub fn restore(
+        table: &'t [u8],
+        a: &[u8],
+        b: &[u8],
+        params: EstimatorParams,
+    ) -> Result<(Self, u32), EstimatorError> {
+        let table = parse_table(table)?;
+        check_params(&params)?;
+        let r = state::restore::<StateOwned<N>>(a, b).map_err(EstimatorError::State)?;
+        let s = &r.value;
+        if s.table_len as usize != table.len() || s.table_crc != table.payload_crc() {
+            return Err(EstimatorError::TableMismatch);
+        }
+        let n = table.curves();
+        let good = |v: f64| v.is_finite() && v >= 0.0;
+        let ok = s.version == STATE_VERSION
+            && s.kind == ProfileKind::Wheel
+            && s.pending.len() == n
+            && s.total.len() == n
+            && s.pending.iter().chain(s.total.iter()).all(|v| good(*v))
+            && good(s.distance)
+            && good(s.max_wear)
+            && s.l_pred.is_none_or(|l| l.is_finite() && l > 0.0);
+        if !ok {
+            return Err(EstimatorError::BadState);
+        }
+        let profile = Profile::from_slices(s.kind, &s.y, &s.z)
+            .map_err(|e| EstimatorError::InvalidProfile(Some(e)))?;
+        let mut pending = [0.0; MAX_CURVES];
+        let mut total = [0.0; MAX_CURVES];
+        for (o, v) in pending.iter_mut().zip(s.pending.iter()) {
+            *o = *v;
+        }
+        for (o, v) in total.iter_mut().zip(s.total.iter()) {
+            *o = *v;
+        }
+        Ok((
+            Self {
+                table,
+                params,
+                profile,
+                pending,
+                total,
+                distance: s.distance,
+                l_pred: s.l_pred,
+                max_wear: s.max_wear,
+                steps: s.steps,
+                records: s.records,
+                out_of_range: s.out_of_range,
+                rejected: s.rejected,
+            },
+            r.seq,
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(distance: f64, speed: f64, curvature: f64, cant: f64, lubricated: u8) -> UsageRecord {
+        UsageRecord {
+            distance,
+            speed,
+            curvature,
+            cant,
+            lubricated,
+        }
+    }
+
+    #[test]
+    fn record_limits() {
+        let ok = rec(10.0, 30.0, 1.0 / 400.0, f64::NAN, 0);
+        assert_eq!(validate_record(&ok), Ok(()));
+        let cases = [
+            (rec(f64::NAN, 30.0, 0.0, 0.0, 0), RecordError::NonFinite),
+            (rec(1.0, f64::INFINITY, 0.0, 0.0, 0), RecordError::NonFinite),
+            (rec(1.0, 30.0, f64::NAN, 0.0, 0), RecordError::NonFinite),
+            (
+                rec(1.0, 30.0, 0.0, f64::NEG_INFINITY, 0),
+                RecordError::NonFinite,
+            ),
+            (rec(-1e-9, 30.0, 0.0, 0.0, 0), RecordError::NegativeDistance),
+            (rec(1.0, 0.0, 0.0, 0.0, 0), RecordError::Speed),
+            (rec(1.0, -3.0, 0.0, 0.0, 0), RecordError::Speed),
+            (rec(1.0, 150.001, 0.0, 0.0, 0), RecordError::Speed),
+            (rec(1.0, 30.0, -1.0 / 49.0, 0.0, 0), RecordError::Curvature),
+            (rec(1.0, 30.0, 0.0, 0.21, 0), RecordError::Cant),
+            (rec(1.0, 30.0, 0.0, 0.0, 2), RecordError::Lubrication),
+        ];
+        for (r, e) in cases {
+            assert_eq!(validate_record(&r), Err(e), "{r:?}");
+        }
+        assert_eq!(
+            validate_record(&rec(0.0, 150.0, 1.0 / 50.0, -0.2, 1)),
+            Ok(())
+        );
+    }
+}
