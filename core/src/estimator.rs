@@ -839,6 +839,19 @@ impl<'t, const N: usize> Estimator<'t, N> {
         self.l_pred
     }
 
+    /// FNV-1a-style 64-bit digest of the profile: for every point in order, `y.to_bits()` then
+    /// `z.to_bits()` folded as one word each, `h = (h ^ w) · 0x100000001b3` from the offset
+    /// `0xcbf29ce484222325` (the firmware harness's `Digest`).
+    pub fn profile_digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for (y, z) in self.profile.y().iter().zip(self.profile.z().iter()) {
+            for w in [y.to_bits(), z.to_bits()] {
+                h = (h ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        h
+    }
+
     /// Sd, Sh, qR of the current profile (EN 15313, [`measures::wheel_measures`]).
     pub fn measures(&self) -> Result<WheelMeasures, EstimatorError> {
         let p = &self.profile;

@@ -1,0 +1,580 @@
+//! Host checks of the onboard streaming estimator (`wearcore::estimator`, issue 6 §1;
+//! docs/onboard.md, section "Estimator").
+//!
+//! - the fixtures: `fixtures/onboard/short.lut` parses (CRCs) and `fixtures/onboard/replay.csv`
+//!   is exactly what the documented generator below produces;
+//! - the estimator on the replay: ≥ 2 wear steps, a valid profile, plausible Sd/qR/conicity,
+//!   the bad records counted and (bit for bit on the saved state) without effect;
+//! - an independent, Vec-based re-implementation of the bookkeeping (classification with
+//!   `classify`, per-curve sums, trigger and carry-over as documented, `wear_step_weighted`)
+//!   gives the same profile (bit-identical; the issue asks for 1e-12 relative);
+//! - save after k records, restore, push the rest: bit-identical to the uninterrupted run;
+//! - the profile digest after the replay equals [`EXPECTED_DIGEST`] (the firmware harness
+//!   compares against the same constant).
+//!
+//! Regenerate the replay fixture with `WEARCORE_REGEN_REPLAY=1 cargo test -p wearcore-tests
+//! --test estimator replay_fixture`.
+
+use std::path::Path;
+
+use wearcore::contact::MountedRail;
+use wearcore::estimator::{
+    classify, ClassifyParams, Estimator, EstimatorParams, EstimatorWork, Event, UsageRecord,
+    MAX_CURVES,
+};
+use wearcore::lut::{self, Table};
+use wearcore::mbs::CurveSamples;
+use wearcore::profile::Profile;
+use wearcore::state;
+use wearcore::wearstep::{self, Rig, StepReport, WearStepParams, WearWork};
+use wearcore_cli::formats::ProfileKind;
+use wearcore_cli::setup::{self, LoadOptions};
+use wearcore_tests::fixture;
+
+/// Profile capacity and wear grid of `wearcore-cli run` (cli/src/setup.rs, wearloop/run.rs).
+const N: usize = 4096;
+const M: usize = 1301;
+const WEAR_Y0: f64 = -0.070;
+const WEAR_DY: f64 = 0.1e-3;
+
+/// FNV-1a-style digest of the profile after the whole replay (see [`digest`]).
+const EXPECTED_DIGEST: u64 = 0x44d8_1a72_a590_15b3;
+
+// ---------------------------------------------------------------------------------------------
+// Replay generator (documented in fixtures/onboard/README.md)
+
+/// SplitMix64 (Steele, Lea, Flood 2014).
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [−1, 1).
+    fn sym(&mut self) -> f64 {
+        ((self.next() >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// The line: `(curvature 1/m, speed m/s, cant m, lubricated, records)` per section, cycled.
+const LINE: [(f64, f64, f64, u8, usize); 6] = [
+    (0.0, 120.0 / 3.6, 0.0, 0, 4),
+    (1.0 / 400.0, 70.0 / 3.6, 0.100, 1, 3),
+    (0.0, 120.0 / 3.6, 0.0, 0, 4),
+    (-1.0 / 1200.0, 120.0 / 3.6, 0.095, 0, 3),
+    (-1.0 / 400.0, 70.0 / 3.6, 0.100, 1, 3),
+    (1.0 / 1200.0, 120.0 / 3.6, 0.095, 0, 3),
+];
+/// Seed of the generator.
+const SEED: u64 = 0x5745_4152_434F_5245; // "WEARCORE"
+/// Good running distance of the replay \[m\].
+const REPLAY_DISTANCE: f64 = 1.2e6;
+/// A bad record after every `BAD_EVERY` good ones.
+const BAD_EVERY: usize = 40;
+/// The bad records, cycled: (distance, speed, curvature, cant, lubricated) as CSV fields.
+const BAD: [&str; 7] = [
+    "NaN,33.3,0,0,0",
+    "-5,33.3,0,0,0",
+    "1000,0,0,0,0",
+    "1000,33.3,0.05,0,0",
+    "1000,33.3,0.0025,0.35,1",
+    "1000,200,0,,0",
+    "1000,19.4,0.0025,0.1,2",
+];
+
+/// The replay CSV (header + records) by the documented rule.
+fn generate_replay() -> String {
+    let mut rng = SplitMix64(SEED);
+    let mut out = String::from("distance_m,speed_mps,curvature_per_m,cant_m,lubricated\n");
+    let (mut total, mut good, mut bad) = (0.0f64, 0usize, 0usize);
+    'line: loop {
+        for &(kappa, speed, cant, lub, n) in LINE.iter() {
+            for _ in 0..n {
+                if total >= REPLAY_DISTANCE {
+                    break 'line;
+                }
+                let d = 1000.0 + 2000.0 * (1.0 + rng.sym());
+                let v = speed * (1.0 + 0.04 * rng.sym());
+                let k = if kappa == 0.0 {
+                    2e-5 * rng.sym()
+                } else {
+                    kappa * (1.0 + 0.05 * rng.sym())
+                };
+                let c = cant + 0.005 * rng.sym();
+                let c = if good % 5 == 4 {
+                    String::new()
+                } else {
+                    format!("{c:.4}")
+                };
+                let line = format!("{d:.1},{v:.2},{k:.7},{c},{lub}\n");
+                total += line.split(',').next().unwrap().parse::<f64>().unwrap();
+                out.push_str(&line);
+                good += 1;
+                if good % BAD_EVERY == 0 {
+                    out.push_str(BAD[bad % BAD.len()]);
+                    out.push('\n');
+                    bad += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Parse the replay CSV (empty cant = unknown = NaN).
+fn parse_replay(text: &str) -> Vec<UsageRecord> {
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("distance_m,speed_mps,curvature_per_m,cant_m,lubricated")
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 5, "{l}");
+            let num = |s: &str| {
+                if s.is_empty() {
+                    f64::NAN
+                } else {
+                    s.parse::<f64>().unwrap()
+                }
+            };
+            UsageRecord {
+                distance: num(f[0]),
+                speed: num(f[1]),
+                curvature: num(f[2]),
+                cant: num(f[3]),
+                lubricated: f[4].parse().unwrap(),
+            }
+        })
+        .collect()
+}
+
+fn replay() -> Vec<UsageRecord> {
+    let text = std::fs::read_to_string(fixture("onboard/replay.csv")).unwrap();
+    parse_replay(&text)
+}
+
+fn table_bytes() -> Vec<u8> {
+    std::fs::read(fixture("onboard/short.lut")).unwrap()
+}
+
+fn wheel() -> Box<Profile<N>> {
+    setup::load_profile(
+        &fixture("profiles/s1002.prw"),
+        Some(ProfileKind::Wheel),
+        &LoadOptions::default(),
+    )
+    .unwrap()
+    .profile
+}
+
+/// Run `f` on a thread with a large stack (4096-point profiles are ~115 KB each).
+fn big<F: FnOnce() + Send + 'static>(f: F) {
+    std::thread::Builder::new()
+        .stack_size(256 << 20)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+/// Digest as the firmware's: `y` then `z` bits of every point, FNV-1a-style over 64-bit words.
+fn digest(p: &Profile<N>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for (y, z) in p.y().iter().zip(p.z()) {
+        for w in [y.to_bits(), z.to_bits()] {
+            h = (h ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+fn same_profile(a: &Profile<N>, b: &Profile<N>) -> bool {
+    a.len() == b.len()
+        && a.y()
+            .iter()
+            .zip(b.y())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+        && a.z()
+            .iter()
+            .zip(b.z())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+// ---------------------------------------------------------------------------------------------
+// The independent bookkeeping (std, Vec-based)
+
+struct Reference {
+    profile: Box<Profile<N>>,
+    steps: Vec<StepReport>,
+    pending: Vec<f64>,
+    rejected: u32,
+}
+
+/// Re-implementation of the documented bookkeeping with `wear_step_weighted`.
+fn reference_run(bytes: &[u8], start: &Profile<N>, records: &[UsageRecord]) -> Reference {
+    let params = EstimatorParams::default();
+    let cp = ClassifyParams::default();
+    let table = Table::parse(bytes).unwrap();
+    let n = table.curves();
+    let tr = table.track();
+    let rails: Vec<MountedRail<N>> = (0..table.rails())
+        .map(|i| {
+            let p: Box<Profile<N>> = Box::new(table.rail(i).unwrap());
+            MountedRail::new(&p, tr.rail_inclination, tr.gauge_depth).unwrap()
+        })
+        .collect();
+    let views: Vec<_> = (0..n).map(|i| table.curve(i).unwrap()).collect();
+    let rig = Rig {
+        rails: &rails,
+        wheelset: table.wheelset(),
+        track: table.track(),
+    };
+    let wheel_map = vec![0usize; table.wheels()];
+    let mut work: Box<WearWork<N, M>> = Box::new(WearWork::new(WEAR_Y0, WEAR_DY).unwrap());
+    let predict = |r: &StepReport| {
+        if r.limited_by_distance {
+            r.distance * params.step.depth_limit / r.max_depth
+        } else {
+            r.distance
+        }
+    };
+    // L_pred from the design weights on a copy of the profile
+    let design: Vec<f64> = views.iter().map(|v| v.info().weight).collect();
+    let mut copy = Box::new(start.clone());
+    let r0 = wearstep::wear_step_weighted(
+        std::slice::from_mut(&mut *copy),
+        &wheel_map,
+        &views,
+        &design,
+        &rig,
+        &params.step,
+        &mut work,
+    )
+    .unwrap();
+    let mut l_pred = predict(&r0);
+    let mut profile = Box::new(start.clone());
+    let mut d = vec![0.0f64; n];
+    let mut steps = Vec::new();
+    let mut rejected = 0;
+    for rec in records {
+        let Ok(c) = classify(&table, rec, &cp) else {
+            rejected += 1;
+            continue;
+        };
+        let members: Vec<usize> = (0..n).filter(|&i| (c.members >> i) & 1 == 1).collect();
+        assert!(members.contains(&c.curve));
+        let wsum: f64 = members.iter().map(|&i| views[i].info().weight).sum();
+        for &i in &members {
+            d[i] += rec.distance * (views[i].info().weight / wsum);
+        }
+        let sum: f64 = d.iter().sum();
+        if sum > 0.0 && sum >= l_pred.min(params.step.distance_limit) {
+            let sp = WearStepParams {
+                distance_limit: params.step.distance_limit.min(sum),
+                ..params.step
+            };
+            let r = wearstep::wear_step_weighted(
+                std::slice::from_mut(&mut *profile),
+                &wheel_map,
+                &views,
+                &d,
+                &rig,
+                &sp,
+                &mut work,
+            )
+            .unwrap();
+            if r.distance < sum {
+                let f = (sum - r.distance) / sum;
+                d.iter_mut().for_each(|v| *v *= f);
+            } else {
+                d.iter_mut().for_each(|v| *v = 0.0);
+            }
+            l_pred = predict(&r);
+            steps.push(r);
+        }
+    }
+    Reference {
+        profile,
+        steps,
+        pending: d,
+        rejected,
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tests
+
+#[test]
+fn table_fixture_parses_with_its_crcs() {
+    let bytes = table_bytes();
+    let t = Table::parse(&bytes).unwrap();
+    assert_eq!(t.curves(), 4);
+    assert_eq!(t.wheels(), 8);
+    assert_eq!(t.rails(), 2);
+    let payload = &bytes[bytes.len() - t.payload_len()..];
+    assert_eq!(lut::crc32(payload), t.payload_crc());
+    assert_eq!(t.payload_crc(), 0xd401_944e, "fixture table changed");
+    assert!(t.curves() <= MAX_CURVES);
+}
+
+#[test]
+fn replay_fixture_is_the_generators_output() {
+    let text = generate_replay();
+    let path = fixture("onboard/replay.csv");
+    if std::env::var_os("WEARCORE_REGEN_REPLAY").is_some() {
+        std::fs::write(&path, &text).unwrap();
+    }
+    let file = std::fs::read_to_string(Path::new(&path)).unwrap();
+    assert!(
+        file == text,
+        "fixtures/onboard/replay.csv differs from the generator"
+    );
+    let recs = parse_replay(&file);
+    let bad = recs
+        .iter()
+        .filter(|r| wearcore::estimator::validate_record(r).is_err());
+    assert_eq!(bad.count(), recs.len() / (BAD_EVERY + 1));
+}
+
+#[test]
+fn estimator_on_the_replay() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let start = wheel();
+        let records = replay();
+        let params = EstimatorParams::default();
+        let mut work: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        let mut est: Box<Estimator<'static, N>> =
+            Box::new(Estimator::new(bytes, &start, params).unwrap());
+        let m0 = est.measures().unwrap();
+        let c0 = est.conicity(&mut work).unwrap();
+        let mut reports = Vec::new();
+        let mut slot = vec![0u8; 200_000];
+        let mut before = vec![0u8; 200_000];
+        let k_save = records.len() / 2;
+        let mut saved_a: Option<Vec<u8>> = None;
+        let mut bad = 0u32;
+        for (i, r) in records.iter().enumerate() {
+            if i == k_save {
+                let n = est.save(7, &mut slot).unwrap();
+                saved_a = Some(slot[..n].to_vec());
+            }
+            let is_bad = wearcore::estimator::validate_record(r).is_err();
+            let nb = if is_bad {
+                est.save(1, &mut before).unwrap()
+            } else {
+                0
+            };
+            let ev = est.push(r, &mut work).unwrap();
+            match ev {
+                Event::WearStep { report } => reports.push(report),
+                Event::Rejected(_) => {
+                    assert!(is_bad);
+                    bad += 1;
+                    // bit for bit: everything but the rejected counter (the payload's last
+                    // field, one varint byte while < 128) is unchanged
+                    let na = est.save(1, &mut slot).unwrap();
+                    assert_eq!(na, nb);
+                    assert_eq!(slot[..16], before[..16], "header");
+                    assert_eq!(slot[20..na - 1], before[20..nb - 1], "state changed");
+                    assert_eq!(slot[na - 1], before[nb - 1] + 1, "rejected counter");
+                }
+                Event::Accumulated { .. } => assert!(!is_bad),
+            }
+        }
+        // counts
+        assert_eq!(est.rejected(), bad);
+        assert_eq!(bad as usize, records.len() / (BAD_EVERY + 1));
+        assert_eq!(est.records() as usize, records.len() - bad as usize);
+        assert_eq!(est.steps() as usize, reports.len());
+        assert!(reports.len() >= 2, "{} wear steps", reports.len());
+        let good: f64 = records
+            .iter()
+            .filter(|r| wearcore::estimator::validate_record(r).is_ok())
+            .map(|r| r.distance)
+            .sum();
+        assert!((est.distance() - good).abs() <= 1e-9 * good);
+        let per_curve: f64 = (0..4).map(|i| est.curve_distance(i).unwrap()).sum();
+        assert!((per_curve - good).abs() <= 1e-9 * good);
+        let worn: f64 = reports.iter().map(|r| r.distance).sum();
+        assert!(
+            (worn + est.distance_since_step() - good).abs() <= 1e-9 * good,
+            "nothing lost: {worn} + {} vs {good}",
+            est.distance_since_step()
+        );
+        assert_eq!(est.out_of_range(), 0);
+        let wear: f64 = reports.iter().map(|r| r.max_depth).sum();
+        assert_eq!(est.max_wear(), wear);
+        // the profile and its measures
+        let p = est.profile();
+        assert!(p.y().windows(2).all(|w| w[0] < w[1]));
+        assert!(p.z().iter().all(|z| z.is_finite()));
+        let m = est.measures().unwrap();
+        let c = est.conicity(&mut work).unwrap();
+        println!(
+            "replay: {} records ({} bad), {:.1} km, {} steps {:?} km, pending {:.1} km, max wear {:.4} mm",
+            records.len(),
+            bad,
+            good * 1e-3,
+            reports.len(),
+            reports.iter().map(|r| (r.distance * 1e-3, r.max_depth * 1e3, r.limited_by_distance)).collect::<Vec<_>>(),
+            est.distance_since_step() * 1e-3,
+            est.max_wear() * 1e3
+        );
+        println!(
+            "Sd {:.4} → {:.4} mm, Sh {:.4} → {:.4} mm, qR {:.4} → {:.4} mm, conicity {c0:.4} → {c:.4}",
+            m0.sd * 1e3,
+            m.sd * 1e3,
+            m0.sh * 1e3,
+            m.sh * 1e3,
+            m0.qr * 1e3,
+            m.qr * 1e3
+        );
+        assert!(m.sd > 0.020 && m.sd <= m0.sd + 1e-6, "Sd {}", m.sd);
+        assert!(m.qr > 0.0065 && m.qr <= m0.qr + 0.5e-3, "qR {}", m.qr);
+        assert!(m.sh >= m0.sh - 1e-6, "Sh {}", m.sh);
+        assert!(c > 0.0 && c < 1.0, "conicity {c}");
+        // digest
+        let h = digest(est.profile());
+        assert_eq!(h, est.profile_digest());
+        println!("profile digest after the replay: {h:#018x}");
+        assert_eq!(
+            h, EXPECTED_DIGEST,
+            "digest changed: update EXPECTED_DIGEST (and the firmware)"
+        );
+
+        // save after k records, restore, push the rest: bit-identical
+        let a = saved_a.unwrap();
+        let blank = vec![0xffu8; 64];
+        let (mut est2, seq) = Estimator::<N>::restore(bytes, &a, &blank, params).unwrap();
+        assert_eq!(seq, 7);
+        let mut work2: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        for r in &records[k_save..] {
+            est2.push(r, &mut work2).unwrap();
+        }
+        assert!(
+            same_profile(est.profile(), est2.profile()),
+            "restored run differs"
+        );
+        let n1 = est.save(9, &mut slot).unwrap();
+        let mut slot2 = vec![0u8; 200_000];
+        let n2 = est2.save(9, &mut slot2).unwrap();
+        assert_eq!(slot[..n1], slot2[..n2], "restored state differs");
+        assert!(est2.steps() > 0);
+
+        // the independent bookkeeping
+        let reference = reference_run(bytes, &start, &records);
+        assert_eq!(reference.rejected, bad);
+        assert_eq!(reference.steps.len(), reports.len());
+        for (a, b) in reference.steps.iter().zip(&reports) {
+            assert_eq!(a.distance.to_bits(), b.distance.to_bits());
+            assert_eq!(a.max_depth.to_bits(), b.max_depth.to_bits());
+        }
+        for (i, v) in reference.pending.iter().enumerate() {
+            assert_eq!(v.to_bits(), est.pending_distance(i).unwrap().to_bits());
+        }
+        let mut worst = 0.0f64;
+        for (a, b) in reference.profile.z().iter().zip(est.profile().z()) {
+            worst = worst.max((a - b).abs() / a.abs().max(1e-3));
+        }
+        println!("reference vs estimator: max relative z difference {worst:e}");
+        assert!(worst <= 1e-12);
+        assert!(
+            same_profile(&reference.profile, est.profile()),
+            "not bit-identical"
+        );
+    });
+}
+
+#[test]
+fn state_survives_a_torn_write() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let start = wheel();
+        let params = EstimatorParams::default();
+        let est = Box::new(Estimator::<N>::new(bytes, &start, params).unwrap());
+        let mut a = vec![0xffu8; 100_000];
+        let n = est.save(3, &mut a).unwrap();
+        let mut b = vec![0xffu8; 100_000];
+        // a write into B torn halfway: A is restored
+        let full = {
+            let mut t = vec![0u8; 100_000];
+            let k = est.save(4, &mut t).unwrap();
+            t.truncate(k);
+            t
+        };
+        b[..full.len() / 2].copy_from_slice(&full[..full.len() / 2]);
+        let (r, seq) = Estimator::<N>::restore(bytes, &a[..n], &b, params).unwrap();
+        assert_eq!(seq, 3);
+        assert!(same_profile(r.profile(), est.profile()));
+        assert_eq!(state::next_slot(&a[..n], &b), state::SlotId::B);
+        // another table: refused
+        let mut other = bytes.to_vec();
+        other.push(0);
+        assert!(Estimator::<N>::restore(&other, &a[..n], &b, params).is_err());
+    });
+}
+
+#[test]
+fn classification_by_the_metric() {
+    let bytes = table_bytes();
+    let t = Table::parse(&bytes).unwrap();
+    let p = ClassifyParams::default();
+    let r = |k: f64, v: f64, c: f64, l: u8| UsageRecord {
+        distance: 10.0,
+        speed: v,
+        curvature: k,
+        cant: c,
+        lubricated: l,
+    };
+    // R400 on the rail mix (curves 0 and 1): a tie, split by weight
+    let c = classify(&t, &r(1.0 / 400.0, 70.0 / 3.6, 0.1, 1), &p).unwrap();
+    assert_eq!((c.curve, c.members), (0, 0b11));
+    assert!(c.metric < 1e-9 && !c.out_of_range);
+    // a right-hand R400 is classified by |κ| like the left one
+    let c = classify(&t, &r(-1.0 / 400.0, 70.0 / 3.6, f64::NAN, 1), &p).unwrap();
+    assert_eq!((c.curve, c.members), (0, 0b11));
+    // R1200 and straight
+    let c = classify(&t, &r(-1.0 / 1100.0, 115.0 / 3.6, 0.09, 0), &p).unwrap();
+    assert_eq!((c.curve, c.members), (2, 0b100));
+    let c = classify(&t, &r(1e-5, 118.0 / 3.6, 0.0, 0), &p).unwrap();
+    assert_eq!(c.curve, 3);
+    // outside the range: R150 at 40 km/h → still the nearest (R400), counted out of range
+    let c = classify(&t, &r(1.0 / 150.0, 40.0 / 3.6, 0.15, 1), &p).unwrap();
+    assert_eq!(c.curve, 0);
+    assert!(c.out_of_range);
+    // within the margin
+    let c = classify(&t, &r(1.0 / 360.0, 70.0 / 3.6, 0.1, 1), &p).unwrap();
+    assert!(!c.out_of_range);
+    // the metric against a hand calculation (curve 2: R1200, 120 km/h, 95 mm, not lubricated)
+    let rec = r(1.0 / 1000.0, 30.0, 0.08, 1);
+    let c = classify(&t, &rec, &p).unwrap();
+    let d2 = |k: f64, v: f64, cc: f64, lub: bool| {
+        let a = (1.0 / 1000.0 - k) / 1e-3;
+        let b = (30.0 - v) / 10.0;
+        let e = (0.08 - cc) / 0.05;
+        a * a + b * b + e * e + if lub { 0.0 } else { 1.0 }
+    };
+    let cands = [
+        d2(1.0 / 400.0, 70.0 / 3.6, 0.1, true),
+        d2(1.0 / 1200.0, 120.0 / 3.6, 0.095, false),
+        d2(0.0, 120.0 / 3.6, 0.0, false),
+    ];
+    let best = cands.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(
+        (c.metric - best.sqrt()).abs() < 1e-12,
+        "{} vs {}",
+        c.metric,
+        best.sqrt()
+    );
+    // bad records
+    assert!(classify(&t, &r(0.03, 20.0, 0.0, 0), &p).is_err());
+}
