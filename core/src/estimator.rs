@@ -507,6 +507,7 @@ impl<const N: usize, const M: usize> EstimatorWork<N, M> {
 /// rails).
 #[derive(Clone)]
 pub struct Estimator<'t, const N: usize> {
+    bytes: &'t [u8],
     table: Table<'t>,
     params: EstimatorParams,
     profile: Profile<N>,
@@ -623,12 +624,14 @@ impl<'t, const N: usize> Estimator<'t, N> {
         profile: &Profile<N>,
         params: EstimatorParams,
     ) -> Result<Self, EstimatorError> {
-        let table = parse_table(table)?;
+        let bytes = table;
+        let table = parse_table(bytes)?;
         check_params(&params)?;
         if profile.kind() != ProfileKind::Wheel {
             return Err(EstimatorError::InvalidProfile(None));
         }
         Ok(Self {
+            bytes,
             table,
             params,
             profile: profile.clone(),
@@ -647,6 +650,11 @@ impl<'t, const N: usize> Estimator<'t, N> {
     /// The parsed table.
     pub fn table(&self) -> &Table<'t> {
         &self.table
+    }
+
+    /// The table bytes (as given to [`Estimator::new`] / [`Estimator::restore`]).
+    pub fn table_bytes(&self) -> &'t [u8] {
+        self.bytes
     }
 
     /// The parameters.
@@ -925,7 +933,8 @@ impl<'t, const N: usize> Estimator<'t, N> {
         b: &[u8],
         params: EstimatorParams,
     ) -> Result<(Self, u32), EstimatorError> {
-        let table = parse_table(table)?;
+        let bytes = table;
+        let table = parse_table(bytes)?;
         check_params(&params)?;
         let r = state::restore::<StateOwned<N>>(a, b).map_err(EstimatorError::State)?;
         let s = &r.value;
@@ -957,6 +966,7 @@ impl<'t, const N: usize> Estimator<'t, N> {
         }
         Ok((
             Self {
+                bytes,
                 table,
                 params,
                 profile,

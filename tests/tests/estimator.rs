@@ -578,3 +578,176 @@ fn classification_by_the_metric() {
     // bad records
     assert!(classify(&t, &r(0.03, 20.0, 0.0, 0), &p).is_err());
 }
+
+#[test]
+fn carry_over_loses_nothing() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let start = wheel();
+        let r400 = UsageRecord {
+            distance: 300e3,
+            speed: 70.0 / 3.6,
+            curvature: -1.0 / 400.0,
+            cant: 0.1,
+            lubricated: 1,
+        };
+        let flush = UsageRecord {
+            distance: 0.0,
+            speed: 120.0 / 3.6,
+            curvature: 0.0,
+            cant: f64::NAN,
+            lubricated: 0,
+        };
+        let mut records = vec![r400];
+        records.extend(std::iter::repeat_n(flush, 6));
+        let mut work: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        let mut est = Box::new(Estimator::new(bytes, &start, EstimatorParams::default()).unwrap());
+        let mut reports = Vec::new();
+        for r in &records {
+            if let Event::WearStep { report } = est.push(r, &mut work).unwrap() {
+                reports.push(report);
+            }
+        }
+        println!(
+            "carry-over: {:?}, pending {:.1} km",
+            reports
+                .iter()
+                .map(|r| (r.distance * 1e-3, r.max_depth * 1e3, r.limited_by_distance))
+                .collect::<Vec<_>>(),
+            est.distance_since_step() * 1e-3
+        );
+        assert!(reports.len() >= 2);
+        assert!(!reports[0].limited_by_distance, "first step depth-limited");
+        assert!(reports[0].distance < 300e3);
+        let worn: f64 = reports.iter().map(|r| r.distance).sum();
+        assert!((worn + est.distance_since_step() - 300e3).abs() <= 1e-6);
+        // D of the R400 pair split 0.15 : 0.15, straight nothing
+        let d0 = est.pending_distance(0).unwrap();
+        assert_eq!(d0, est.pending_distance(1).unwrap());
+        assert_eq!(est.pending_distance(3), Some(0.0));
+        assert_eq!(est.curve_distance(0), Some(150e3));
+        let reference = reference_run(bytes, &start, &records);
+        assert_eq!(reference.steps.len(), reports.len());
+        assert!(same_profile(&reference.profile, est.profile()));
+    });
+}
+
+/// Everything a unit does, for the stack checks: all records of the replay (prediction, 3 wear
+/// steps, bad records), measures, conicity, save and restore.
+fn stack_workload(
+    est: &mut Estimator<'static, N>,
+    work: &mut EstimatorWork<N, M>,
+    records: &[UsageRecord],
+    slot: &mut [u8],
+) -> u64 {
+    for r in records {
+        est.push(r, work).unwrap();
+    }
+    est.measures().unwrap();
+    est.conicity(work).unwrap();
+    let n = est.save(1, slot).unwrap();
+    let (r, _) =
+        Estimator::<N>::restore(est.table_bytes(), &slot[..n], &[], *est.params()).unwrap();
+    r.profile_digest()
+}
+
+/// Run [`stack_workload`] on a thread with a stack of `bytes` (the estimator and its work are
+/// built on the caller's big stack and moved in boxed).
+fn run_with_stack(bytes: usize) -> u64 {
+    let table: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+    let start = wheel();
+    let records = replay();
+    let (tx, rx) = std::sync::mpsc::channel();
+    big(move || {
+        let est = Box::new(Estimator::new(table, &start, EstimatorParams::default()).unwrap());
+        let work: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        tx.send((est, work)).unwrap();
+    });
+    let (mut est, mut work) = rx.recv().unwrap();
+    let mut slot = vec![0u8; 200_000];
+    std::thread::Builder::new()
+        .stack_size(bytes)
+        .spawn(move || stack_workload(&mut est, &mut work, &records, &mut slot))
+        .unwrap()
+        .join()
+        .unwrap()
+}
+
+/// Stack budget of the whole workload with `Estimator<4096>` on the host (debug build; the
+/// measured peak is in docs/onboard.md). A thread that overflows aborts the test binary.
+const HOST_STACK_BUDGET: usize = 8 << 20;
+
+#[test]
+fn runs_in_a_bounded_stack() {
+    assert_eq!(run_with_stack(HOST_STACK_BUDGET), EXPECTED_DIGEST);
+}
+
+/// Child of [`measure_stack`]: runs the workload with `STACK_PROBE` bytes of stack.
+#[test]
+#[ignore]
+fn stack_probe_child() {
+    if let Some(v) = std::env::var_os("STACK_PROBE") {
+        let bytes: usize = v.to_str().unwrap().parse().unwrap();
+        run_with_stack(bytes);
+    }
+}
+
+/// Smallest thread stack the workload runs in (bisection over child processes, 4 KiB
+/// resolution): `cargo test -p wearcore-tests --test estimator measure_stack -- --ignored
+/// --nocapture` (add `--release` for the optimised figure).
+#[test]
+#[ignore]
+fn measure_stack() {
+    let exe = std::env::current_exe().unwrap();
+    let fits = |bytes: usize| {
+        std::process::Command::new(&exe)
+            .args([
+                "--ignored",
+                "--exact",
+                "stack_probe_child",
+                "--test-threads=1",
+            ])
+            .env("STACK_PROBE", bytes.to_string())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap()
+            .success()
+    };
+    let (mut lo, mut hi) = (16usize << 10, 8usize << 20);
+    assert!(fits(hi) && !fits(lo));
+    while hi - lo > 4096 {
+        let mid = (lo + hi) / 2;
+        if fits(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    println!("smallest stack for the estimator workload (N = {N}, M = {M}): {hi} bytes");
+}
+
+#[test]
+fn onboard_sizes() {
+    use std::mem::size_of;
+    use wearcore::contact::ContactWork;
+    println!(
+        "size_of: Estimator<512> {} B, EstimatorWork<512, 651> {} B (WearWork<512, 651> {} B, \
+         MountedRail<512> {} B, ContactWork<1024, 1024> {} B); Estimator<1280> {} B, \
+         EstimatorWork<1280, 651> {} B; Estimator<4096> {} B, EstimatorWork<4096, 1301> {} B",
+        size_of::<Estimator<'static, 512>>(),
+        size_of::<EstimatorWork<512, 651>>(),
+        size_of::<WearWork<512, 651>>(),
+        size_of::<MountedRail<512>>(),
+        size_of::<ContactWork<1024, 1024>>(),
+        size_of::<Estimator<'static, 1280>>(),
+        size_of::<EstimatorWork<1280, 651>>(),
+        size_of::<Estimator<'static, N>>(),
+        size_of::<EstimatorWork<N, M>>(),
+    );
+    // The estimator's own state is the profile (28 B per point) plus < 1 KiB.
+    let own = size_of::<Estimator<'static, 512>>() - size_of::<Profile<512>>();
+    assert!(own < 2048, "{own}");
+}
