@@ -633,11 +633,11 @@ fn carry_over_loses_nothing() {
     });
 }
 
-/// Everything a unit does, for the stack checks: all records of the replay (prediction, 3 wear
+/// Everything a unit does, for the stack checks: all records of the replay (prediction, wear
 /// steps, bad records), measures, conicity, save and restore.
-fn stack_workload(
-    est: &mut Estimator<'static, N>,
-    work: &mut EstimatorWork<N, M>,
+fn stack_workload<const K: usize, const W: usize>(
+    est: &mut Estimator<'static, K>,
+    work: &mut EstimatorWork<K, W>,
     records: &[UsageRecord],
     slot: &mut [u8],
 ) -> u64 {
@@ -648,21 +648,31 @@ fn stack_workload(
     est.conicity(work).unwrap();
     let n = est.save(1, slot).unwrap();
     let (r, _) =
-        Estimator::<N>::restore(est.table_bytes(), &slot[..n], &[], *est.params()).unwrap();
+        Estimator::<K>::restore(est.table_bytes(), &slot[..n], &[], *est.params()).unwrap();
     r.profile_digest()
 }
 
-/// Run [`stack_workload`] on a thread with a stack of `bytes` (the estimator and its work are
-/// built on the caller's big stack and moved in boxed).
-fn run_with_stack(bytes: usize) -> u64 {
+/// Run [`stack_workload`] with `Estimator<K>`, `EstimatorWork<K, W>` (wear grid from −70 mm at
+/// `130.2 mm / W`) on a thread with a stack of `bytes`; the wheel is the CLI's profile, resampled
+/// at `step` (0 = as loaded, `N = 4096`) with `profile_step = step`. The estimator and its
+/// work are built on a big stack and moved in boxed.
+fn run_with_stack<const K: usize, const W: usize>(bytes: usize, step: f64) -> u64 {
     let table: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
-    let start = wheel();
     let records = replay();
     let (tx, rx) = std::sync::mpsc::channel();
     big(move || {
-        let est = Box::new(Estimator::new(table, &start, EstimatorParams::default()).unwrap());
-        let work: Box<EstimatorWork<N, M>> =
-            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        let full = wheel();
+        let mut params = EstimatorParams::default();
+        let start: Box<Profile<K>> = if step > 0.0 {
+            let r = Box::new(full.resampled(step).unwrap());
+            params.step.profile_step = step;
+            Box::new(Profile::from_slices(full.kind(), r.y(), r.z()).unwrap())
+        } else {
+            Box::new(Profile::from_slices(full.kind(), full.y(), full.z()).unwrap())
+        };
+        let est = Box::new(Estimator::new(table, &start, params).unwrap());
+        let dy = 0.1302 / W as f64;
+        let work: Box<EstimatorWork<K, W>> = Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
         tx.send((est, work)).unwrap();
     });
     let (mut est, mut work) = rx.recv().unwrap();
@@ -675,58 +685,71 @@ fn run_with_stack(bytes: usize) -> u64 {
         .unwrap()
 }
 
-/// Stack budget of the whole workload with `Estimator<4096>` on the host (debug build; the
-/// measured peak is in docs/onboard.md). A thread that overflows aborts the test binary.
+/// Stack budget of the whole workload with `Estimator<4096>` on the host (the measured peaks
+/// are in docs/onboard.md: 3.75 MB debug, 1.42 MB release). A thread that overflows aborts the
+/// test binary.
 const HOST_STACK_BUDGET: usize = 8 << 20;
 
 #[test]
 fn runs_in_a_bounded_stack() {
-    assert_eq!(run_with_stack(HOST_STACK_BUDGET), EXPECTED_DIGEST);
+    assert_eq!(
+        run_with_stack::<N, M>(HOST_STACK_BUDGET, 0.0),
+        EXPECTED_DIGEST
+    );
 }
 
-/// Child of [`measure_stack`]: runs the workload with `STACK_PROBE` bytes of stack.
+/// Child of [`measure_stack`]: runs the workload with `STACK_PROBE` bytes of stack in the
+/// configuration `STACK_PROBE_CFG`.
 #[test]
 #[ignore]
 fn stack_probe_child() {
     if let Some(v) = std::env::var_os("STACK_PROBE") {
         let bytes: usize = v.to_str().unwrap().parse().unwrap();
-        run_with_stack(bytes);
+        match std::env::var("STACK_PROBE_CFG").as_deref() {
+            Ok("1536") => run_with_stack::<1536, 651>(bytes, 0.1e-3),
+            _ => run_with_stack::<N, M>(bytes, 0.0),
+        };
     }
 }
 
 /// Smallest thread stack the workload runs in (bisection over child processes, 4 KiB
-/// resolution): `cargo test -p wearcore-tests --test estimator measure_stack -- --ignored
-/// --nocapture` (add `--release` for the optimised figure).
+/// resolution), for `Estimator<4096>` + `EstimatorWork<4096, 1301>` and `Estimator<1536>` +
+/// `EstimatorWork<1536, 651>` (wheel at 0.1 mm): `cargo test -p wearcore-tests --test
+/// estimator measure_stack -- --ignored --nocapture` (add `--release` for the optimised
+/// figures).
 #[test]
 #[ignore]
 fn measure_stack() {
     let exe = std::env::current_exe().unwrap();
-    let fits = |bytes: usize| {
-        std::process::Command::new(&exe)
-            .args([
-                "--ignored",
-                "--exact",
-                "stack_probe_child",
-                "--test-threads=1",
-            ])
-            .env("STACK_PROBE", bytes.to_string())
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .status()
-            .unwrap()
-            .success()
-    };
-    let (mut lo, mut hi) = (16usize << 10, 8usize << 20);
-    assert!(fits(hi) && !fits(lo));
-    while hi - lo > 4096 {
-        let mid = (lo + hi) / 2;
-        if fits(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
+    for cfg in ["4096", "1536"] {
+        let fits = |bytes: usize| {
+            std::process::Command::new(&exe)
+                .args([
+                    "--ignored",
+                    "--exact",
+                    "stack_probe_child",
+                    "--test-threads=1",
+                ])
+                .env("STACK_PROBE", bytes.to_string())
+                .env("STACK_PROBE_CFG", cfg)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .status()
+                .unwrap()
+                .success()
+        };
+        let (mut lo, mut hi) = (16usize << 10, 8usize << 20);
+        assert!(fits(hi) && !fits(lo));
+        while hi - lo > 4096 {
+            let mid = (lo + hi) / 2;
+            if fits(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
         }
+        println!("smallest stack for the estimator workload (N = {cfg}): {hi} bytes");
     }
-    println!("smallest stack for the estimator workload (N = {N}, M = {M}): {hi} bytes");
 }
 
 #[test]
