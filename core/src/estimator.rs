@@ -250,7 +250,7 @@ pub struct Classified {
 }
 
 fn curve_lubricated(l: [Lubrication; 2]) -> bool {
-    l.iter().any(|s| *s == Lubrication::ManMade)
+    l.contains(&Lubrication::ManMade)
 }
 
 /// Nearest type curve of `table` to `rec` (metric, direction, ties and range: module docs).

@@ -465,6 +465,10 @@ fn estimator_on_the_replay() {
             "restored run differs"
         );
         let n1 = est.save(9, &mut slot).unwrap();
+        println!(
+            "state record: {n1} bytes for {} profile points",
+            est.profile().len()
+        );
         let mut slot2 = vec![0u8; 200_000];
         let n2 = est2.save(9, &mut slot2).unwrap();
         assert_eq!(slot[..n1], slot2[..n2], "restored state differs");
