@@ -47,7 +47,7 @@
 //! # Bad records
 //! A record is rejected — counted in [`Estimator::rejected`], nothing else changes (checked bit
 //! for bit on the saved state) — if a value is non-finite (the cant may be NaN = unknown, not
-//! ±∞), the distance is negative, the speed is `≤ 0` or `> 150 m/s`, `|κ| > 1/50 m⁻¹`,
+//! ±∞), the distance is negative or above 10⁹ m, the speed is `≤ 0` or `> 150 m/s`, `|κ| > 1/50 m⁻¹`,
 //! `|cant| > 0.2 m`, or the lubrication flag is not 0 or 1.
 //!
 //! # Step criterion
@@ -105,6 +105,8 @@ pub const MAX_CURVES: usize = 32;
 pub const MAX_RAILS: usize = 4;
 /// Largest number of wheels per sample of a table (as [`crate::lut`] allows).
 pub const MAX_WHEELS: usize = 64;
+/// Largest accepted distance increment of one record \[m\] (10⁶ km: keeps every sum finite).
+pub const MAX_RECORD_DISTANCE: f64 = 1e9;
 /// Largest accepted speed \[m/s\] (540 km/h).
 pub const MAX_SPEED: f64 = 150.0;
 /// Largest accepted `|curvature|` \[1/m\] (radius 50 m).
@@ -147,6 +149,8 @@ pub enum RecordError {
     NonFinite,
     /// Negative distance increment.
     NegativeDistance,
+    /// Distance increment above [`MAX_RECORD_DISTANCE`].
+    Distance,
     /// Speed `≤ 0` or above [`MAX_SPEED`].
     Speed,
     /// `|curvature|` above [`MAX_CURVATURE`].
@@ -162,6 +166,7 @@ impl core::fmt::Display for RecordError {
         let s = match self {
             RecordError::NonFinite => "record: non-finite value",
             RecordError::NegativeDistance => "record: negative distance increment",
+            RecordError::Distance => "record: distance increment above 1e9 m",
             RecordError::Speed => "record: speed not in (0, 150] m/s",
             RecordError::Curvature => "record: |curvature| above 1/50 1/m",
             RecordError::Cant => "record: |cant| above 0.2 m",
@@ -180,6 +185,9 @@ pub fn validate_record(rec: &UsageRecord) -> Result<(), RecordError> {
     }
     if rec.distance < 0.0 {
         return Err(RecordError::NegativeDistance);
+    }
+    if rec.distance > MAX_RECORD_DISTANCE {
+        return Err(RecordError::Distance);
     }
     if !(rec.speed > 0.0 && rec.speed <= MAX_SPEED) {
         return Err(RecordError::Speed);
@@ -1012,6 +1020,7 @@ mod tests {
                 RecordError::NonFinite,
             ),
             (rec(-1e-9, 30.0, 0.0, 0.0, 0), RecordError::NegativeDistance),
+            (rec(1.0001e9, 30.0, 0.0, 0.0, 0), RecordError::Distance),
             (rec(1.0, 0.0, 0.0, 0.0, 0), RecordError::Speed),
             (rec(1.0, -3.0, 0.0, 0.0, 0), RecordError::Speed),
             (rec(1.0, 150.001, 0.0, 0.0, 0), RecordError::Speed),

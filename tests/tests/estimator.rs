@@ -194,6 +194,19 @@ fn digest(p: &Profile<N>) -> u64 {
     h
 }
 
+/// The saved state payload without its last field, the `rejected` counter (a postcard varint of
+/// `rejected`): `slot[20..n − varint length]`.
+fn without_rejected(slot: &[u8], n: usize, rejected: u32) -> &[u8] {
+    let len = match rejected {
+        0..=0x7f => 1,
+        0x80..=0x3fff => 2,
+        0x4000..=0x1f_ffff => 3,
+        0x20_0000..=0xfff_ffff => 4,
+        _ => 5,
+    };
+    &slot[state::HEADER_LEN..n - len]
+}
+
 fn same_profile(a: &Profile<N>, b: &Profile<N>) -> bool {
     a.len() == b.len()
         && a.y()
@@ -656,11 +669,11 @@ fn stack_workload<const K: usize, const W: usize>(
     r.profile_digest()
 }
 
-/// Run [`stack_workload`] with `Estimator<K>`, `EstimatorWork<K, W>` (wear grid from −70 mm at
-/// `130.2 mm / W`) on a thread with a stack of `bytes`; the wheel is the CLI's profile, resampled
+/// Run [`stack_workload`] with `Estimator<K>`, `EstimatorWork<K, W>` (wear grid from −70 mm,
+/// bins of `dy`) on a thread with a stack of `bytes`; the wheel is the CLI's profile, resampled
 /// at `step` (0 = as loaded, `N = 4096`) with `profile_step = step`. The estimator and its
 /// work are built on a big stack and moved in boxed.
-fn run_with_stack<const K: usize, const W: usize>(bytes: usize, step: f64) -> u64 {
+fn run_with_stack<const K: usize, const W: usize>(bytes: usize, step: f64, dy: f64) -> u64 {
     let table: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
     let records = replay();
     let (tx, rx) = std::sync::mpsc::channel();
@@ -675,7 +688,6 @@ fn run_with_stack<const K: usize, const W: usize>(bytes: usize, step: f64) -> u6
             Box::new(Profile::from_slices(full.kind(), full.y(), full.z()).unwrap())
         };
         let est = Box::new(Estimator::new(table, &start, params).unwrap());
-        let dy = 0.1302 / W as f64;
         let work: Box<EstimatorWork<K, W>> = Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
         tx.send((est, work)).unwrap();
     });
@@ -697,7 +709,7 @@ const HOST_STACK_BUDGET: usize = 8 << 20;
 #[test]
 fn runs_in_a_bounded_stack() {
     assert_eq!(
-        run_with_stack::<N, M>(HOST_STACK_BUDGET, 0.0),
+        run_with_stack::<N, M>(HOST_STACK_BUDGET, 0.0, WEAR_DY),
         EXPECTED_DIGEST
     );
 }
@@ -710,8 +722,8 @@ fn stack_probe_child() {
     if let Some(v) = std::env::var_os("STACK_PROBE") {
         let bytes: usize = v.to_str().unwrap().parse().unwrap();
         match std::env::var("STACK_PROBE_CFG").as_deref() {
-            Ok("1536") => run_with_stack::<1536, 651>(bytes, 0.1e-3),
-            _ => run_with_stack::<N, M>(bytes, 0.0),
+            Ok("1536") => run_with_stack::<1536, 651>(bytes, 0.1e-3, 0.2e-3),
+            _ => run_with_stack::<N, M>(bytes, 0.0, WEAR_DY),
         };
     }
 }
@@ -777,4 +789,137 @@ fn onboard_sizes() {
     // The estimator's own state is the profile (28 B per point) plus < 1 KiB.
     let own = size_of::<Estimator<'static, 512>>() - size_of::<Profile<512>>();
     assert!(own < 2048, "{own}");
+}
+
+#[test]
+fn wild_records_never_panic_or_corrupt() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let start = wheel();
+        let mut work: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        let mut est = Box::new(Estimator::new(bytes, &start, EstimatorParams::default()).unwrap());
+        let inf = f64::INFINITY;
+        let dist = [
+            f64::NAN,
+            inf,
+            -inf,
+            -1.0,
+            -0.0,
+            0.0,
+            5e-324,
+            1e-3,
+            50.0,
+            2000.0,
+            1.0000001e9,
+            1e308,
+        ];
+        let speed = [
+            f64::NAN,
+            0.0,
+            -0.0,
+            5e-324,
+            1.0,
+            30.0,
+            150.0,
+            150.0001,
+            inf,
+            -5.0,
+        ];
+        let curv = [
+            f64::NAN,
+            0.0,
+            -0.0,
+            1.0 / 400.0,
+            -1.0 / 400.0,
+            1.0 / 50.0,
+            -0.0200001,
+            inf,
+            1e-4,
+        ];
+        let cant = [f64::NAN, -f64::NAN, 0.0, 0.1, -0.2, 0.2000001, inf, -inf];
+        let lub = [0u8, 1, 2, 255];
+        let mut rng = SplitMix64(7);
+        let mut pick = |n: usize| (rng.next() % n as u64) as usize;
+        let (mut before, mut after) = (vec![0u8; 100_000], vec![0u8; 100_000]);
+        let (mut rejected, mut accepted) = (0u32, 0u32);
+        for _ in 0..600 {
+            let r = UsageRecord {
+                distance: dist[pick(dist.len())],
+                speed: speed[pick(speed.len())],
+                curvature: curv[pick(curv.len())],
+                cant: cant[pick(cant.len())],
+                lubricated: lub[pick(lub.len())],
+            };
+            let nb = est.save(1, &mut before).unwrap();
+            let rb = est.rejected();
+            let expected = wearcore::estimator::validate_record(&r);
+            match est.push(&r, &mut work) {
+                Ok(Event::Rejected(e)) => {
+                    assert_eq!(expected, Err(e), "{r:?}");
+                    rejected += 1;
+                    let na = est.save(1, &mut after).unwrap();
+                    assert_eq!(est.rejected(), rb + 1);
+                    assert_eq!(
+                        without_rejected(&after, na, rb + 1),
+                        without_rejected(&before, nb, rb),
+                        "{r:?}"
+                    );
+                }
+                Ok(_) => {
+                    assert_eq!(expected, Ok(()), "{r:?}");
+                    accepted += 1;
+                }
+                Err(e) => {
+                    // a failed step changes nothing
+                    let na = est.save(1, &mut after).unwrap();
+                    assert_eq!(after[..na], before[..nb], "{e}");
+                }
+            }
+        }
+        assert_eq!(est.rejected(), rejected);
+        assert_eq!(est.records(), accepted);
+        assert!(accepted > 5 && rejected > 300, "{accepted} {rejected}");
+        assert!(est.distance().is_finite());
+        assert!(est.profile().z().iter().all(|z| z.is_finite()));
+        println!(
+            "wild records: {accepted} accepted, {rejected} rejected, {} steps",
+            est.steps()
+        );
+    });
+}
+
+#[test]
+fn a_failed_push_changes_nothing() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let start = wheel();
+        let mut params = EstimatorParams::default();
+        // passes the estimator's own checks, fails in the wear step (first push: the prediction)
+        params.step.hardness = -1.0;
+        let mut work: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        let mut est = Box::new(Estimator::new(bytes, &start, params).unwrap());
+        let r = UsageRecord {
+            distance: 100.0,
+            speed: 30.0,
+            curvature: 0.0,
+            cant: 0.0,
+            lubricated: 0,
+        };
+        let (mut a, mut b) = (vec![0u8; 100_000], vec![0u8; 100_000]);
+        let na = est.save(1, &mut a).unwrap();
+        let e = est.push(&r, &mut work).unwrap_err();
+        assert!(matches!(
+            e,
+            wearcore::estimator::EstimatorError::Step(wearstep::WearStepError::InvalidParams)
+        ));
+        let nb = est.save(1, &mut b).unwrap();
+        assert_eq!(a[..na], b[..nb]);
+        assert_eq!((est.records(), est.rejected()), (0, 0));
+        // invalid classification scales are refused at construction
+        let mut bad = EstimatorParams::default();
+        bad.classify.speed_scale = 0.0;
+        assert!(Estimator::new(bytes, &start, bad).is_err());
+    });
 }
