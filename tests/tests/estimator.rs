@@ -374,6 +374,7 @@ fn estimator_on_the_replay() {
         let k_save = records.len() / 2;
         let mut saved_a: Option<Vec<u8>> = None;
         let mut bad = 0u32;
+        let t0 = std::time::Instant::now();
         for (i, r) in records.iter().enumerate() {
             if i == k_save {
                 let n = est.save(7, &mut slot).unwrap();
@@ -402,6 +403,7 @@ fn estimator_on_the_replay() {
                 Event::Accumulated { .. } => assert!(!is_bad),
             }
         }
+        println!("replay pushed in {:.3} s", t0.elapsed().as_secs_f64());
         // counts
         assert_eq!(est.rejected(), bad);
         assert_eq!(bad as usize, records.len() / (BAD_EVERY + 1));
