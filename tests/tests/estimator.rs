@@ -925,3 +925,38 @@ fn a_failed_push_changes_nothing() {
         assert!(Estimator::new(bytes, &start, bad).is_err());
     });
 }
+
+/// `fixtures/onboard/initial.state`: the state slot (`Estimator::save`, seq 0) of a fresh
+/// estimator on `short.lut` with the CLI's S1002 (2601 points). A unit (the firmware harness)
+/// restores it instead of loading a profile file; restored and replayed it gives
+/// [`EXPECTED_DIGEST`]. Regenerate with `WEARCORE_REGEN_REPLAY=1` (as the replay).
+#[test]
+fn initial_state_fixture() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let start = wheel();
+        let params = EstimatorParams::default();
+        let est = Box::new(Estimator::new(bytes, &start, params).unwrap());
+        let mut slot = vec![0u8; 100_000];
+        let n = est.save(0, &mut slot).unwrap();
+        let path = fixture("onboard/initial.state");
+        if std::env::var_os("WEARCORE_REGEN_REPLAY").is_some() {
+            std::fs::write(&path, &slot[..n]).unwrap();
+        }
+        let file = std::fs::read(&path).unwrap();
+        assert!(file == slot[..n], "fixtures/onboard/initial.state differs");
+        let (mut r, seq) = Estimator::<N>::restore(bytes, &file, &[], params).unwrap();
+        assert_eq!(seq, 0);
+        assert!(same_profile(r.profile(), est.profile()));
+        assert_eq!(
+            r.profile().second_derivatives(),
+            est.profile().second_derivatives()
+        );
+        let mut work: Box<EstimatorWork<N, M>> =
+            Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+        for rec in replay() {
+            r.push(&rec, &mut work).unwrap();
+        }
+        assert_eq!(r.profile_digest(), EXPECTED_DIGEST);
+    });
+}
