@@ -960,3 +960,39 @@ fn initial_state_fixture() {
         assert_eq!(r.profile_digest(), EXPECTED_DIGEST);
     });
 }
+
+#[test]
+fn restore_refuses_bad_slots() {
+    big(|| {
+        let bytes: &'static [u8] = Box::leak(table_bytes().into_boxed_slice());
+        let params = EstimatorParams::default();
+        let good = std::fs::read(fixture("onboard/initial.state")).unwrap();
+        // blank slots
+        let e = Estimator::<N>::restore(bytes, &[0xff; 64], &[], params).unwrap_err();
+        assert!(
+            matches!(e, wearcore::estimator::EstimatorError::State(_)),
+            "{e}"
+        );
+        // a flipped bit anywhere (every 997th bit): CRC → no valid slot
+        for bit in (0..good.len() * 8).step_by(997) {
+            let mut s = good.clone();
+            s[bit / 8] ^= 1 << (bit % 8);
+            assert!(
+                Estimator::<N>::restore(bytes, &s, &[], params).is_err(),
+                "bit {bit}"
+            );
+        }
+        // a state of 2601 points does not decode into a smaller capacity
+        let e = Estimator::<1536>::restore(bytes, &good, &[], params).unwrap_err();
+        assert!(
+            matches!(e, wearcore::estimator::EstimatorError::State(_)),
+            "{e}"
+        );
+        // truncated
+        for k in [0, 10, 20, good.len() / 2, good.len() - 1] {
+            assert!(Estimator::<N>::restore(bytes, &good[..k], &[], params).is_err());
+        }
+        // the right one
+        assert!(Estimator::<N>::restore(bytes, &good, &[], params).is_ok());
+    });
+}
