@@ -28,6 +28,12 @@ pub struct RunArgs {
     /// running the MBS at step 1.
     #[arg(long, value_name = "FILE")]
     pub table: Option<PathBuf>,
+    /// Drive the wear steps by a measured usage log (CSV `distance_m,speed_mps,curvature_per_m,
+    /// cant_m,lubricated`, as the onboard unit records it) instead of the set's design weights:
+    /// no MBS beyond the table (`--table`, or one run at the start); `--strategy`, `--distance`
+    /// and `--max-steps` do not apply.
+    #[arg(long, value_name = "FILE")]
+    pub usage: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -38,6 +44,24 @@ pub struct RunArgs {
 
 /// Runs `run`.
 pub fn run(a: &RunArgs) -> Result<()> {
+    if let Some(usage) = &a.usage {
+        let r = crate::wearloop::usage::run_usage(
+            &a.simset,
+            usage,
+            a.table.as_deref(),
+            &a.out,
+            !a.quiet,
+        )?;
+        eprintln!(
+            "usage: {} steps, {:.1} km worn in, {:.1} km pending, {} records rejected → {}",
+            r.info.steps,
+            r.info.distance_km,
+            r.pending.iter().sum::<f64>() * 1e-3,
+            r.rejected,
+            a.out.display()
+        );
+        return Ok(());
+    }
     let strategy: Strategy = a.strategy.parse().context("--strategy")?;
     let distance = a
         .distance

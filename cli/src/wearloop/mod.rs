@@ -6,3 +6,4 @@ pub mod metrics;
 pub mod output;
 pub mod run;
 pub mod strategy;
+pub mod usage;

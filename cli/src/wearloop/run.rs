@@ -24,7 +24,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use wearcore::contact::{DetectionParams, MountedRail};
 use wearcore::lut::{Quantisation, Table};
 use wearcore::mbs::{CurveInfo, WheelRecord};
-use wearcore::wearstep::{self, Rig, WearStepParams, WearWork};
+use wearcore::wearstep::{self, Rig, StepReport, WearStepParams, WearWork};
 use wearcore::wheelset::{TrackGeometry, WheelsetGeometry};
 
 use super::metrics::{self, Metrics, Track};
@@ -149,6 +149,18 @@ impl<'a> Prepared<'a> {
         })
     }
 
+    /// The wheelset on the set's first rail, for the per-step measures (conicity).
+    pub fn measure_track(&self) -> Track<'_> {
+        Track {
+            rail: &self.rails[0].mounted,
+            wheelset: self.wheelset,
+            track: TrackGeometry {
+                gauge_depth: GAUGE_DEPTH,
+                ..self.track
+            },
+        }
+    }
+
     /// Runs the MBS of every case with `wheel` and builds the look-up table.
     pub fn mbs_table(&self, wheel: &CliProfile, progress: bool) -> Result<Vec<u8>> {
         let all = mbs::run_all(self.set, &self.cases, wheel, &self.rails, progress)?;
@@ -188,7 +200,7 @@ impl<'a> Prepared<'a> {
 }
 
 /// Rails of a table, mounted as stored (the CLI stores mounted rails with inclination 0).
-fn table_rails(t: &Table<'_>) -> Result<Vec<CliRail>> {
+pub(crate) fn table_rails(t: &Table<'_>) -> Result<Vec<CliRail>> {
     (0..t.rails())
         .map(|i| {
             let p: Box<CliProfile> = Box::new(
@@ -250,43 +262,26 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let set = SimSet::read(set_path)?;
     let target = opts.distance.unwrap_or(set.target_distance);
     let ctx = Prepared::new(&set)?;
-    let (wheelset, track) = (ctx.wheelset, ctx.track);
     let initial = mbs::load_wheel(&set)?;
     let mut profile = initial.clone();
-    let first_rail: &CliRail = &ctx.rails[0].mounted;
-    let track0 = Track {
-        rail: first_rail,
-        wheelset,
-        track: TrackGeometry {
-            gauge_depth: GAUGE_DEPTH,
-            ..track
-        },
-    };
-    let out = &opts.out;
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-
-    // step 0: the initial profile
-    let m0 = metrics::metrics(&profile, &track0).context("measures of the initial profile")?;
-    let mut rows = vec![summary_row(0, 0.0, &m0)];
-    let comment = format!(
-        "wearcore run of simulation set '{}': step 0 (initial)",
-        set.name
-    );
-    output::write_profile(out, 0, &points_mm(&profile), &comment)?;
-    let mut all_profiles = vec![points_mm(&profile)];
-    let mut all_wear: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-
+    let track0 = ctx.measure_track();
     let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> =
         Box::new(WearWork::new(WEAR_Y0, WEAR_DY).map_err(|e| anyhow!("wear grid: {e}"))?);
-    let y_mm: Vec<f64> = (0..WEAR_BINS).map(|k| work.bin_centre(k) * 1e3).collect();
-    let mut accumulated = vec![0.0f64; WEAR_BINS];
-    let mut at_mbs = accumulated.clone();
+    let (mut rec, m0) = Recorder::new(
+        &opts.out,
+        &set.name,
+        &format!("strategy {}", opts.strategy),
+        initial,
+        track0,
+        &work,
+    )?;
+    let mut at_mbs = rec.accumulated.clone();
 
     let mut table_bytes: Option<Vec<u8>> = match &opts.table {
         Some(p) => Some(std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?),
         None => None,
     };
-    let mut table_metrics = m0.clone();
+    let mut table_metrics = m0;
     let mut since = SinceMbs::default();
     let mut distance = 0.0f64;
     let mut mbs_runs = 0u32;
@@ -313,14 +308,14 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             let bytes = ctx
                 .mbs_table(&profile, opts.progress)
                 .with_context(|| format!("step {step}: MBS"))?;
-            let lut = out.join("table.lut");
+            let lut = opts.out.join("table.lut");
             crate::formats::write_bytes(&lut, &bytes)
                 .with_context(|| format!("{}: cannot write", lut.display()))?;
             table_bytes = Some(bytes);
             rails_cache = None;
             mbs_runs += 1;
             since = SinceMbs::default();
-            at_mbs.clone_from(&accumulated);
+            at_mbs.clone_from(&rec.accumulated);
             table_metrics = metrics::metrics(&profile, &track0)
                 .with_context(|| format!("step {step}: measures"))?;
         }
@@ -352,52 +347,14 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         )
         .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
         distance += report.distance;
-        let step_wear = work
-            .distribution(0)
-            .ok_or_else(|| anyhow!("step {step}: no wear distribution"))?;
-        for (a, d) in accumulated.iter_mut().zip(step_wear.iter()) {
-            *a += d;
-        }
+        rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
         since.steps += 1;
-        since.max_depth = accumulated
+        since.max_depth = rec
+            .accumulated
             .iter()
             .zip(&at_mbs)
             .map(|(a, b)| a - b)
             .fold(0.0, f64::max);
-        let m = metrics::metrics(&profile, &track0)
-            .with_context(|| format!("step {step}: measures of the worn profile"))?;
-        let area = metrics::worn_area(&initial, &profile);
-        let max_wear = accumulated.iter().copied().fold(0.0, f64::max);
-        let seconds = t0.elapsed().as_secs_f64();
-        rows.push(StepSummary {
-            max_wear_mm: max_wear * 1e3,
-            worn_area_mm2: area * 1e6,
-            mbs_run: run_mbs,
-            seconds,
-            step_km: report.distance * 1e-3,
-            limited_by_distance: report.limited_by_distance,
-            ..summary_row(step, distance, &m)
-        });
-        let comment = format!(
-            "wearcore run of simulation set '{}': step {step}, {:.1} km, strategy {}",
-            set.name,
-            distance * 1e-3,
-            opts.strategy
-        );
-        let pts = points_mm(&profile);
-        output::write_profile(out, step, &pts, &comment)?;
-        let step_mm: Vec<f64> = step_wear.iter().map(|d| d * 1e3).collect();
-        let acc_mm: Vec<f64> = accumulated.iter().map(|d| d * 1e3).collect();
-        output::write_wear(out, step, &y_mm, &step_mm, &acc_mm)?;
-        output::write_summary(out, &rows)?;
-        all_profiles.push(pts);
-        all_wear.push((y_mm.clone(), acc_mm));
-        if report.undetected > 0 {
-            eprintln!(
-                "warning: step {step}: {} sample wheel(s) without a detected contact",
-                report.undetected
-            );
-        }
         bar.set_position((distance * 1e-3).round() as u64);
         bar.set_message(format!("step {step}, {mbs_runs} MBS runs"));
     }
@@ -412,11 +369,117 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         seconds: started.elapsed().as_secs_f64(),
         distance_km: distance * 1e-3,
     };
-    output::write_summary(out, &rows)?;
-    output::write_run_info(out, &info)?;
-    let title = format!("{} ({})", set.name, opts.strategy);
-    output::write_plots(out, &title, &rows, &all_profiles, &all_wear)?;
+    rec.finish(&info)?;
     Ok(info)
+}
+
+/// Everything `run` writes per step (module docs): the summary rows, profiles, wear files, plots.
+pub(crate) struct Recorder<'a> {
+    out: PathBuf,
+    set_name: String,
+    label: String,
+    initial: Box<CliProfile>,
+    track0: Track<'a>,
+    rows: Vec<StepSummary>,
+    profiles: Vec<Vec<[f64; 2]>>,
+    wear: Vec<(Vec<f64>, Vec<f64>)>,
+    y_mm: Vec<f64>,
+    /// Accumulated wear depth on the wear grid \[m\].
+    pub(crate) accumulated: Vec<f64>,
+}
+
+impl<'a> Recorder<'a> {
+    /// Creates the output directory and writes step 0 (the initial profile); returns its measures.
+    pub(crate) fn new(
+        out: &Path,
+        set_name: &str,
+        label: &str,
+        initial: Box<CliProfile>,
+        track0: Track<'a>,
+        work: &WearWork<CAPACITY, WEAR_BINS>,
+    ) -> Result<(Self, Metrics)> {
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("{}: cannot create", out.display()))?;
+        let m0 = metrics::metrics(&initial, &track0).context("measures of the initial profile")?;
+        let comment = format!("wearcore run of simulation set '{set_name}': step 0 (initial)");
+        let p0 = points_mm(&initial);
+        output::write_profile(out, 0, &p0, &comment)?;
+        let rec = Recorder {
+            out: out.to_path_buf(),
+            set_name: set_name.into(),
+            label: label.into(),
+            initial,
+            track0,
+            rows: vec![summary_row(0, 0.0, &m0)],
+            profiles: vec![p0],
+            wear: Vec::new(),
+            y_mm: (0..WEAR_BINS).map(|k| work.bin_centre(k) * 1e3).collect(),
+            accumulated: vec![0.0; WEAR_BINS],
+        };
+        Ok((rec, m0))
+    }
+
+    /// Records a finished wear step (the profile after it, the step's wear in `work`).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn step(
+        &mut self,
+        step: u32,
+        distance: f64,
+        profile: &CliProfile,
+        work: &WearWork<CAPACITY, WEAR_BINS>,
+        report: &StepReport,
+        mbs_run: bool,
+        started: Instant,
+    ) -> Result<Metrics> {
+        let step_wear = work
+            .distribution(0)
+            .ok_or_else(|| anyhow!("step {step}: no wear distribution"))?;
+        for (a, d) in self.accumulated.iter_mut().zip(step_wear.iter()) {
+            *a += d;
+        }
+        let m = metrics::metrics(profile, &self.track0)
+            .with_context(|| format!("step {step}: measures of the worn profile"))?;
+        let area = metrics::worn_area(&self.initial, profile);
+        let max_wear = self.accumulated.iter().copied().fold(0.0, f64::max);
+        self.rows.push(StepSummary {
+            max_wear_mm: max_wear * 1e3,
+            worn_area_mm2: area * 1e6,
+            mbs_run,
+            seconds: started.elapsed().as_secs_f64(),
+            step_km: report.distance * 1e-3,
+            limited_by_distance: report.limited_by_distance,
+            ..summary_row(step, distance, &m)
+        });
+        let comment = format!(
+            "wearcore run of simulation set '{}': step {step}, {:.1} km, {}",
+            self.set_name,
+            distance * 1e-3,
+            self.label
+        );
+        let pts = points_mm(profile);
+        output::write_profile(&self.out, step, &pts, &comment)?;
+        let step_mm: Vec<f64> = step_wear.iter().map(|d| d * 1e3).collect();
+        let acc_mm: Vec<f64> = self.accumulated.iter().map(|d| d * 1e3).collect();
+        output::write_wear(&self.out, step, &self.y_mm, &step_mm, &acc_mm)?;
+        output::write_summary(&self.out, &self.rows)?;
+        self.profiles.push(pts);
+        self.wear.push((self.y_mm.clone(), acc_mm));
+        if report.undetected > 0 {
+            eprintln!(
+                "warning: step {step}: {} sample wheel(s) without a detected contact",
+                report.undetected
+            );
+        }
+        Ok(m)
+    }
+
+    /// Writes the summary, `run.json` and the plots.
+    pub(crate) fn finish(self, info: &RunInfo) -> Result<()> {
+        output::write_summary(&self.out, &self.rows)?;
+        output::write_run_info(&self.out, info)?;
+        let title = format!("{}, {}", self.set_name, self.label);
+        output::write_plots(&self.out, &title, &self.rows, &self.profiles, &self.wear)
+    }
 }
 
 /// Updates the geometry-drift measures of `since` for the adaptive strategy (no-op otherwise).
