@@ -651,9 +651,14 @@ fn moved_profile<const N: usize, const M: usize>(
         // stays uniform (the contact scan visits its knots directly).
         let step = params.profile_step;
         let base = profile.y_min();
-        let k0 = math::ceil((moved.y_min() - base) / step - 1e-9);
+        // First and last grid points inside the moved range (a knot within rounding of the
+        // range end must not fall outside it: `resampled_range` rejects that).
+        let mut k0 = math::ceil((moved.y_min() - base) / step);
+        if base + k0 * step < moved.y_min() {
+            k0 += 1.0;
+        }
         let a = base + k0 * step;
-        let mut k1 = math::floor((moved.y_max() - a) / step + 1e-9);
+        let mut k1 = math::floor((moved.y_max() - a) / step);
         if a + k1 * step > moved.y_max() {
             k1 -= 1.0;
         }
@@ -1681,6 +1686,26 @@ mod tests {
             let y = -0.045;
             let i = ys.iter().position(|v| (*v - y).abs() < 1e-6).unwrap();
             assert!((new.z()[i] - old.z()[i]).abs() < 1e-12);
+        });
+    }
+
+    #[test]
+    fn a_hair_of_wear_at_the_flange_back_keeps_the_profile_valid() {
+        // Regression (a thesis run failed at step 23): wear of 1e-14 m on the near-vertical
+        // flange back moves the first knot toward the field side by ≈ 1e-14 m, so the first grid
+        // point of the old profile lies just outside the moved one. The resampling must start
+        // at the next grid point instead of failing with "position outside the profile".
+        big(|| {
+            let s = setup();
+            let params = WearStepParams::default();
+            let mut w = work();
+            let old = (*s.wheel).clone();
+            let mut depth = Box::new([0.0; M]);
+            depth[0] = 1e-14;
+            depth[1] = 1e-14;
+            let new = w.update_profile(0, &old, &depth, &params).unwrap();
+            assert!(new.y_min() >= old.y_min() && new.y_min() <= old.y_min() + 0.051e-3);
+            assert!(new.len() + 1 >= old.len());
         });
     }
 
