@@ -507,6 +507,7 @@ impl<const N: usize, const M: usize> EstimatorWork<N, M> {
 /// rails).
 #[derive(Clone)]
 pub struct Estimator<'t, const N: usize> {
+    bytes: &'t [u8],
     table: Table<'t>,
     params: EstimatorParams,
     profile: Profile<N>,
@@ -623,12 +624,14 @@ impl<'t, const N: usize> Estimator<'t, N> {
         profile: &Profile<N>,
         params: EstimatorParams,
     ) -> Result<Self, EstimatorError> {
-        let table = parse_table(table)?;
+        let bytes = table;
+        let table = parse_table(bytes)?;
         check_params(&params)?;
         if profile.kind() != ProfileKind::Wheel {
             return Err(EstimatorError::InvalidProfile(None));
         }
         Ok(Self {
+            bytes,
             table,
             params,
             profile: profile.clone(),
@@ -647,6 +650,11 @@ impl<'t, const N: usize> Estimator<'t, N> {
     /// The parsed table.
     pub fn table(&self) -> &Table<'t> {
         &self.table
+    }
+
+    /// The table bytes (as given to [`Estimator::new`] / [`Estimator::restore`]).
+    pub fn table_bytes(&self) -> &'t [u8] {
+        self.bytes
     }
 
     /// The parameters.
@@ -839,6 +847,19 @@ impl<'t, const N: usize> Estimator<'t, N> {
         self.l_pred
     }
 
+    /// FNV-1a-style 64-bit digest of the profile: for every point in order, `y.to_bits()` then
+    /// `z.to_bits()` folded as one word each, `h = (h ^ w) · 0x100000001b3` from the offset
+    /// `0xcbf29ce484222325` (the firmware harness's `Digest`).
+    pub fn profile_digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for (y, z) in self.profile.y().iter().zip(self.profile.z().iter()) {
+            for w in [y.to_bits(), z.to_bits()] {
+                h = (h ^ w).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+        }
+        h
+    }
+
     /// Sd, Sh, qR of the current profile (EN 15313, [`measures::wheel_measures`]).
     pub fn measures(&self) -> Result<WheelMeasures, EstimatorError> {
         let p = &self.profile;
@@ -912,7 +933,8 @@ impl<'t, const N: usize> Estimator<'t, N> {
         b: &[u8],
         params: EstimatorParams,
     ) -> Result<(Self, u32), EstimatorError> {
-        let table = parse_table(table)?;
+        let bytes = table;
+        let table = parse_table(bytes)?;
         check_params(&params)?;
         let r = state::restore::<StateOwned<N>>(a, b).map_err(EstimatorError::State)?;
         let s = &r.value;
@@ -944,6 +966,7 @@ impl<'t, const N: usize> Estimator<'t, N> {
         }
         Ok((
             Self {
+                bytes,
                 table,
                 params,
                 profile,
