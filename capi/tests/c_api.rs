@@ -23,6 +23,10 @@ use wearcore_capi::ffi::{WC_MAX_POINTS, WC_WEAR_BINS, WC_WEAR_DY_M, WC_WEAR_Y0_M
 use wearcore_cli::formats::ProfileKind;
 use wearcore_cli::setup::{self, LoadOptions};
 
+/// The replay digest of `tests/tests/estimator.rs` (`EXPECTED_DIGEST`, also the firmware
+/// harness's constant): the C run must reproduce it too. Update all three together.
+const EXPECTED_DIGEST: u64 = 0x44d8_1a72_a590_15b3;
+
 const N: usize = WC_MAX_POINTS;
 const M: usize = WC_WEAR_BINS;
 
@@ -316,10 +320,44 @@ fn c_program() {
     };
     println!("Rust reference: {want:x?}");
     assert_eq!(got, want, "C run differs from the Rust run");
+    assert_eq!(got.digest, EXPECTED_DIGEST, "the replay digest moved");
     assert!(
         got.steps >= 2,
         "the replay should give at least two wear steps"
     );
     assert!(got.rejected > 0, "the replay has bad records");
     assert_eq!(value(&stdout, "continued_digest"), value(&stdout, "digest"));
+}
+
+/// `WC_STATE_SIZE_MAX` bounds a saved state of a full-capacity profile: postcard needs at most
+/// `16 N + 583` payload bytes (two `f64` arrays of `N` with 2-byte lengths, two of
+/// `MAX_CURVES`, scalars and varints) plus the 20-byte slot header.
+#[test]
+fn state_size_bound() {
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(|| {
+            let table = std::fs::read(fixture("onboard/short.lut")).unwrap();
+            let n = N;
+            let (y0, y1) = (-0.070, 0.060);
+            let y: Vec<f64> = (0..n)
+                .map(|i| y0 + (y1 - y0) * i as f64 / (n - 1) as f64)
+                .collect();
+            let z: Vec<f64> = y
+                .iter()
+                .map(|&y| wearcore::standard::s1002_z(y).unwrap())
+                .collect();
+            let p = Box::new(
+                Profile::<N>::from_slices(wearcore::profile::ProfileKind::Wheel, &y, &z).unwrap(),
+            );
+            let est =
+                Box::new(Estimator::<N>::new(&table, &p, EstimatorParams::default()).unwrap());
+            let mut buf = vec![0u8; wearcore_capi::ffi::WC_STATE_SIZE_MAX];
+            let len = est.save(u32::MAX, &mut buf).unwrap();
+            println!("full-capacity state: {len} bytes of {}", buf.len());
+            assert!(len <= buf.len() && len >= 16 * N);
+        })
+        .unwrap()
+        .join()
+        .unwrap();
 }

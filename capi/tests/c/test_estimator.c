@@ -199,6 +199,25 @@ static void *alloc_handle(void) {
     return aligned_alloc(a, rounded);
 }
 
+/* ---- stack measurement: the test runs on a thread whose stack (stack_lo .. stack_hi) we
+ * provide; repaint() paints the unused part below the current frame, peak() finds the deepest
+ * byte written since. ---- */
+#define PAINT 0xA5
+static unsigned char *stack_lo, *stack_hi;
+
+static void repaint(void) {
+    volatile unsigned char marker = 0;
+    uintptr_t sp = (uintptr_t)&marker, lo = (uintptr_t)stack_lo;
+    if (stack_lo && sp - 4096 > lo) memset(stack_lo, PAINT, (size_t)(sp - 4096 - lo));
+}
+
+static size_t peak(void) {
+    if (!stack_lo) return 0;
+    unsigned char *p = stack_lo;
+    while (p < stack_hi && *p == PAINT) p++;
+    return (size_t)(stack_hi - p);
+}
+
 static int run(char **argv) {
     size_t table_len = 0, n_recs = 0, n_pts = 0;
     unsigned char *table = read_file(argv[1], &table_len);
@@ -256,7 +275,9 @@ static int run(char **argv) {
     CHECK(strcmp(wc_error_message(12345), "unknown error code") == 0, "unknown code message");
 
     /* ---- the run ---- */
+    repaint();
     EXPECT_CODE(wc_init(mem, size, table, table_len, y, z, n_pts), WC_OK);
+    size_t stack_init = peak();
     EXPECT_CODE(wc_push(h, NULL), WC_ERR_NULL);
     {
         wc_event ev;
@@ -272,6 +293,7 @@ static int run(char **argv) {
     size_t half = n_recs / 2;
     uint32_t counts[3] = {0, 0, 0};
     uint32_t steps_at_half = 0;
+    repaint(); /* the loop's peak: the pushes (and one status and save half way) */
     for (size_t i = 0; i < n_recs; i++) {
         if (i == half) {
             len_a = wc_save(h, 1, slot_a, sizeof slot_a);
@@ -300,11 +322,14 @@ static int run(char **argv) {
             CHECK(ev.curve >= 0, "curve %d", (int)ev.curve);
         }
     }
+    size_t stack_push = peak();
     uint64_t d_final = digest(h);
     CHECK(d_final != d0, "the profile changed");
 
     wc_status_info st;
+    repaint();
     EXPECT_CODE(wc_status(h, &st), WC_OK);
+    size_t stack_status = peak();
     printf("digest 0x%016" PRIx64 "\n", d_final);
     printf("steps %u\nrecords %u\nrejected %u\nout_of_range %u\n", st.steps, st.records,
            st.rejected, st.out_of_range);
@@ -343,7 +368,9 @@ static int run(char **argv) {
         CHECK(digest(h) == d_final, "profile unchanged");
     }
 
+    repaint();
     len_b = wc_save(h, 2, slot_b, sizeof slot_b);
+    size_t stack_save = peak();
     CHECK(len_b > 0 && (size_t)len_b <= WC_STATE_SIZE_MAX, "save B: %d (%s)", (int)len_b,
           wc_error_message(len_b));
     EXPECT_CODE(wc_save(h, 3, slot_b, 10), WC_ERR_SIZE);
@@ -353,10 +380,14 @@ static int run(char **argv) {
     /* ---- restore: newest slot ---- */
     wc_estimator *h2 = (wc_estimator *)mem2;
     uint32_t seq = 0;
+    repaint();
     EXPECT_CODE(wc_restore(mem2, size, table, table_len, slot_a, (size_t)len_a, slot_b,
                            (size_t)len_b, &seq),
                 WC_OK);
+    size_t stack_restore = peak();
     CHECK(seq == 2, "restored seq %u", seq);
+    printf("stack_bytes init %zu push %zu status %zu save %zu restore %zu\n", stack_init,
+           stack_push, stack_status, stack_save, stack_restore);
     CHECK(digest(h2) == d_final, "restored profile");
     {
         wc_status_info s2;
@@ -407,8 +438,7 @@ static int run(char **argv) {
 
 /* ---- the run on a thread whose stack we provide and paint, to measure its peak use ---- */
 
-#define STACK_BYTES ((size_t)64 << 20)
-#define PAINT 0xA5
+#define STACK_BYTES ((size_t)32 << 20)
 
 static char **thread_argv;
 static int thread_rc;
@@ -427,6 +457,8 @@ int main(int argc, char **argv) {
     unsigned char *stack = aligned_alloc(4096, STACK_BYTES);
     if (!stack) return 2;
     memset(stack, PAINT, STACK_BYTES);
+    stack_lo = stack;
+    stack_hi = stack + STACK_BYTES;
     pthread_attr_t attr;
     pthread_t t;
     thread_argv = argv;
