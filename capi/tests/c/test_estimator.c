@@ -381,8 +381,9 @@ static int run(char **argv) {
     wc_estimator *h2 = (wc_estimator *)mem2;
     uint32_t seq = 0;
     repaint();
-    EXPECT_CODE(wc_restore(mem2, size, table, table_len, slot_a, (size_t)len_a, slot_b,
-                           (size_t)len_b, &seq),
+    /* whole slot buffers (a flash sector is larger than the record) */
+    EXPECT_CODE(wc_restore(mem2, size, table, table_len, slot_a, sizeof slot_a, slot_b,
+                           sizeof slot_b, &seq),
                 WC_OK);
     size_t stack_restore = peak();
     CHECK(seq == 2, "restored seq %u", seq);
