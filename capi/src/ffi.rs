@@ -311,6 +311,36 @@ unsafe fn slice_mut<'a, T>(p: *mut T, len: usize) -> Code<&'a mut [T]> {
     Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
 }
 
+/// Write `v` to the output `p`: `WC_ERR_NULL` if NULL, `WC_ERR_ALIGN` if misaligned. Written
+/// through the raw pointer (the C memory may be uninitialised: no reference to it is formed).
+///
+/// # Safety
+/// `p` is NULL or valid for a write of a `T`.
+unsafe fn put<T>(p: *mut T, v: T) -> Code<()> {
+    if p.is_null() {
+        return Err(WC_ERR_NULL);
+    }
+    if !(p as usize).is_multiple_of(align_of::<T>()) {
+        return Err(WC_ERR_ALIGN);
+    }
+    // SAFETY: non-NULL, aligned; validity is the caller's contract.
+    unsafe { p.write(v) };
+    Ok(())
+}
+
+/// [`put`] for an optional output: NULL is skipped.
+///
+/// # Safety
+/// As [`put`].
+unsafe fn put_opt<T>(p: *mut T, v: T) -> Code<()> {
+    if p.is_null() {
+        Ok(())
+    } else {
+        // SAFETY: caller contract.
+        unsafe { put(p, v) }
+    }
+}
+
 /// Byte range `[p, p + len)` as addresses (for the overlap check).
 fn range<T>(s: &[T]) -> (usize, usize) {
     let a = s.as_ptr() as usize;
@@ -483,11 +513,7 @@ pub extern "C" fn wc_estimator_align() -> usize {
 pub unsafe extern "C" fn wc_default_params(out: *mut wc_params) -> i32 {
     guard(|| {
         // SAFETY: caller contract.
-        let Some(out) = (unsafe { out.as_mut() }) else {
-            return WC_ERR_NULL;
-        };
-        *out = params_to(&EstimatorParams::default());
-        WC_OK
+        code(unsafe { put(out, params_to(&EstimatorParams::default())) }.map(|()| WC_OK))
     })
 }
 
@@ -652,8 +678,7 @@ pub unsafe extern "C" fn wc_last_event(h: *mut wc_estimator, out: *mut wc_event)
             // SAFETY: caller contract.
             let h = unsafe { handle(h)? };
             // SAFETY: caller contract.
-            let out = unsafe { out.as_mut() }.ok_or(WC_ERR_NULL)?;
-            *out = h.last;
+            unsafe { put(out, h.last)? };
             Ok(WC_OK)
         })())
     })
@@ -674,8 +699,9 @@ pub unsafe extern "C" fn wc_status(h: *mut wc_estimator, out: *mut wc_status_inf
         code((|| {
             // SAFETY: caller contract.
             let h = unsafe { handle(h)? };
-            // SAFETY: caller contract.
-            let out = unsafe { out.as_mut() }.ok_or(WC_ERR_NULL)?;
+            if out.is_null() {
+                return Err(WC_ERR_NULL);
+            }
             let e = &h.est;
             let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
             let (measures_code, sd, sh, qr) = match e.measures() {
@@ -686,7 +712,7 @@ pub unsafe extern "C" fn wc_status(h: *mut wc_estimator, out: *mut wc_status_inf
                 Ok(c) => (WC_OK, c),
                 Err(x) => (err(x), f64::NAN),
             };
-            *out = wc_status_info {
+            let info = wc_status_info {
                 steps: e.steps(),
                 records: e.records(),
                 rejected: e.rejected(),
@@ -704,6 +730,8 @@ pub unsafe extern "C" fn wc_status(h: *mut wc_estimator, out: *mut wc_status_inf
                 conicity_code,
                 conicity,
             };
+            // SAFETY: caller contract.
+            unsafe { put(out, info)? };
             Ok(WC_OK)
         })())
     })
@@ -731,12 +759,8 @@ pub unsafe extern "C" fn wc_curve_distance(
             let p = h.est.pending_distance(i).ok_or(WC_ERR_SIZE)?;
             // SAFETY: caller contract.
             unsafe {
-                if let Some(o) = total_m.as_mut() {
-                    *o = t;
-                }
-                if let Some(o) = pending_m.as_mut() {
-                    *o = p;
-                }
+                put_opt(total_m, t)?;
+                put_opt(pending_m, p)?;
             }
             Ok(WC_OK)
         })())
@@ -772,16 +796,25 @@ pub unsafe extern "C" fn wc_profile(
             if cap < n {
                 return Err(WC_ERR_SIZE);
             }
-            // SAFETY: caller contract; only `n <= cap` elements are formed.
-            let (ys, zs) = unsafe { (slice_mut(y_out, n)?, slice_mut(z_out, n)?) };
-            if overlaps(range(ys), range(zs)) {
+            let a = |q: *mut f64| (q as usize).is_multiple_of(align_of::<f64>());
+            if !(a(y_out) && a(z_out)) {
+                return Err(WC_ERR_ALIGN);
+            }
+            let bytes = n.checked_mul(size_of::<f64>()).ok_or(WC_ERR_SIZE)?;
+            let (ya, za) = (y_out as usize, z_out as usize);
+            if overlaps(
+                (ya, ya.saturating_add(bytes)),
+                (za, za.saturating_add(bytes)),
+            ) {
                 return Err(WC_ERR_OVERLAP);
             }
-            for (o, v) in ys.iter_mut().zip(p.y()) {
-                *o = *v;
-            }
-            for (o, v) in zs.iter_mut().zip(p.z()) {
-                *o = *v;
+            // element-wise raw writes: the outputs may be uninitialised C memory
+            for (i, (y, z)) in p.y().iter().zip(p.z()).enumerate() {
+                // SAFETY: non-NULL, aligned, `i < n <= cap` (caller: writable for `cap`).
+                unsafe {
+                    y_out.add(i).write(*y);
+                    z_out.add(i).write(*z);
+                }
             }
             Ok(n32)
         })())
@@ -912,9 +945,7 @@ pub unsafe extern "C" fn wc_restore_ex(
                 })?
             };
             // SAFETY: caller contract.
-            if let Some(o) = unsafe { seq_out.as_mut() } {
-                *o = seq;
-            }
+            unsafe { put_opt(seq_out, seq)? };
             Ok(WC_OK)
         })())
     })
