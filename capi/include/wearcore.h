@@ -114,6 +114,9 @@
 // Lubrication flag other than 0 or 1.
 #define WC_REJECT_LUBRICATION 6
 
+// Distance increment above 1e9 m (a corrupt record).
+#define WC_REJECT_DISTANCE 7
+
 // Opaque handle: lives in caller-provided memory of `wc_estimator_size` bytes, aligned to
 // `wc_estimator_align`. It borrows the table bytes and holds no other pointer, so it may be
 // moved with `memcpy` (not while a call on it runs).

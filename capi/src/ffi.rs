@@ -105,6 +105,8 @@ pub const WC_REJECT_CURVATURE: i32 = 4;
 pub const WC_REJECT_CANT: i32 = 5;
 /// Lubrication flag other than 0 or 1.
 pub const WC_REJECT_LUBRICATION: i32 = 6;
+/// Distance increment above 1e9 m (a corrupt record).
+pub const WC_REJECT_DISTANCE: i32 = 7;
 
 // ---------------------------------------------------------------------------------------------
 // Types
@@ -416,6 +418,7 @@ fn reject_code(e: RecordError) -> i32 {
         RecordError::Curvature => WC_REJECT_CURVATURE,
         RecordError::Cant => WC_REJECT_CANT,
         RecordError::Lubrication => WC_REJECT_LUBRICATION,
+        RecordError::Distance => WC_REJECT_DISTANCE,
     }
 }
 
