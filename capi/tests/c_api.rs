@@ -17,7 +17,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use wearcore::estimator::{Estimator, EstimatorParams, EstimatorWork, Event, UsageRecord};
+use wearcore::estimator::{
+    Estimator, EstimatorParams, EstimatorWork, Event, RecordError, UsageRecord,
+};
 use wearcore::profile::Profile;
 use wearcore_capi::ffi::{WC_MAX_POINTS, WC_WEAR_BINS, WC_WEAR_DY_M, WC_WEAR_Y0_M};
 use wearcore_cli::formats::ProfileKind;
@@ -147,6 +149,8 @@ struct Outcome {
     steps: u32,
     records: u32,
     rejected: u32,
+    /// Rejections by `WC_REJECT_*` code 1..=7.
+    reasons: [u32; 7],
 }
 
 /// The same run in Rust, on a thread with a large stack (the workspace is ~1.4 MB).
@@ -160,9 +164,24 @@ fn reference(table: Vec<u8>, recs: Vec<UsageRecord>) -> Outcome {
             let mut est =
                 Box::new(Estimator::<N>::new(&table, &start, EstimatorParams::default()).unwrap());
             let mut steps = 0;
+            let mut reasons = [0u32; 7];
             for r in &recs {
-                if let Event::WearStep { .. } = est.push(r, &mut work).unwrap() {
-                    steps += 1;
+                match est.push(r, &mut work).unwrap() {
+                    Event::WearStep { .. } => steps += 1,
+                    Event::Rejected(e) => {
+                        // the codes of docs/capi.md, written out independently of ffi.rs
+                        let code = match e {
+                            RecordError::NonFinite => 1,
+                            RecordError::NegativeDistance => 2,
+                            RecordError::Speed => 3,
+                            RecordError::Curvature => 4,
+                            RecordError::Cant => 5,
+                            RecordError::Lubrication => 6,
+                            RecordError::Distance => 7,
+                        };
+                        reasons[code - 1] += 1;
+                    }
+                    Event::Accumulated { .. } => {}
                 }
             }
             assert_eq!(steps, est.steps());
@@ -171,6 +190,7 @@ fn reference(table: Vec<u8>, recs: Vec<UsageRecord>) -> Outcome {
                 steps: est.steps(),
                 records: est.records(),
                 rejected: est.rejected(),
+                reasons,
             }
         })
         .unwrap()
@@ -317,8 +337,15 @@ fn c_program() {
         steps: value(&stdout, "steps").parse().unwrap(),
         records: value(&stdout, "records").parse().unwrap(),
         rejected: value(&stdout, "rejected").parse().unwrap(),
+        reasons: {
+            let v: Vec<u32> = value(&stdout, "reject_reasons")
+                .split(' ')
+                .map(|x| x.parse().unwrap())
+                .collect();
+            v.try_into().unwrap()
+        },
     };
-    println!("Rust reference: {want:x?}");
+    println!("Rust reference: digest {:#018x}, {want:?}", want.digest);
     assert_eq!(got, want, "C run differs from the Rust run");
     assert_eq!(got.digest, EXPECTED_DIGEST, "the replay digest moved");
     assert!(

@@ -292,6 +292,7 @@ static int run(char **argv) {
     int32_t len_a = 0, len_b = 0;
     size_t half = n_recs / 2;
     uint32_t counts[3] = {0, 0, 0};
+    uint32_t reasons[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     uint32_t steps_at_half = 0;
     repaint(); /* the loop's peak: the pushes (and one status and save half way) */
     for (size_t i = 0; i < n_recs; i++) {
@@ -316,7 +317,9 @@ static int run(char **argv) {
             CHECK(ev.step_distance_m > 0.0 && ev.step_max_depth_m > 0.0, "step report");
         }
         if (e == WC_EVENT_REJECTED) {
-            CHECK(ev.reject_reason > 0 && ev.curve == -1, "reject reason %d", (int)ev.reject_reason);
+            CHECK(ev.reject_reason > 0 && ev.reject_reason < 8 && ev.curve == -1, "reject reason %d",
+                  (int)ev.reject_reason);
+            if (ev.reject_reason > 0 && ev.reject_reason < 8) reasons[ev.reject_reason]++;
         }
         if (e == WC_EVENT_ACCUMULATED) {
             CHECK(ev.curve >= 0, "curve %d", (int)ev.curve);
@@ -339,6 +342,9 @@ static int run(char **argv) {
            (int)st.measures_code, st.sd_m * 1e3, st.sh_m * 1e3, st.qr_m * 1e3,
            (int)st.conicity_code, st.conicity);
     printf("events accumulated %u wear_step %u rejected %u\n", counts[0], counts[1], counts[2]);
+    printf("reject_reasons");
+    for (int r = 1; r < 8; r++) printf(" %u", reasons[r]);
+    printf("\n");
     CHECK(st.steps == counts[1], "steps %u vs events %u", st.steps, counts[1]);
     CHECK(st.rejected == counts[2], "rejected %u vs events %u", st.rejected, counts[2]);
     CHECK(st.records == counts[0] + counts[1], "records");
