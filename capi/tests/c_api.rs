@@ -300,6 +300,7 @@ fn c_program() {
     std::fs::write(&profile, text).unwrap();
     let table = fixture("onboard/short.lut");
     let replay = fixture("onboard/replay.csv");
+    let initial = fixture("onboard/initial.state");
 
     // run the C program while the Rust reference runs
     let t1 = Instant::now();
@@ -307,6 +308,7 @@ fn c_program() {
         .arg(&table)
         .arg(&replay)
         .arg(&profile)
+        .arg(&initial)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()

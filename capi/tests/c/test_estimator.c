@@ -1,17 +1,20 @@
 /*
  * C test program of the wearcore C interface (capi/tests/c_api.rs compiles and runs it).
  *
- *   test_estimator TABLE.lut REPLAY.csv PROFILE.txt
+ *   test_estimator TABLE.lut REPLAY.csv PROFILE.txt INITIAL.state
  *
  * TABLE.lut   look-up table bytes (fixtures/onboard/short.lut)
  * REPLAY.csv  input records: header line, then distance_m,speed_mps,curvature_per_m,cant_m,lubricated
  *             (an empty or "nan" cant = unknown)
  * PROFILE.txt wheel profile: the point count, then one line per point with the IEEE-754 bits of y
  *             and z [m] in hex (exact transfer of the doubles)
+ * INITIAL.state the starting state of a unit (fixtures/onboard/initial.state): a fresh
+ *             estimator on TABLE and PROFILE saved by the Rust side with sequence number 0
  *
  * It checks the argument validation, pushes every record, saves the state to slot A half way and
  * to slot B at the end, restores (newest slot, a corrupted newest slot, no slot), continues a run
- * from slot A and compares profiles bit for bit, and prints
+ * from slot A and compares profiles bit for bit, checks that a fresh handle saves exactly
+ * INITIAL.state and that a unit restored from it runs the replay to the same profile, and prints
  *
  *   digest 0x<FNV-1a over the 64-bit words bits(y_0), bits(z_0), bits(y_1), ...>
  *   steps N / records N / rejected N / ...
@@ -223,7 +226,9 @@ static int run(char **argv) {
     unsigned char *table = read_file(argv[1], &table_len);
     wc_record *recs = read_replay(argv[2], &n_recs);
     double *y = NULL, *z = NULL;
-    if (!table || !recs || !read_profile(argv[3], &y, &z, &n_pts)) {
+    size_t initial_len = 0;
+    unsigned char *initial = read_file(argv[4], &initial_len);
+    if (!table || !recs || !initial || !read_profile(argv[3], &y, &z, &n_pts)) {
         fprintf(stderr, "cannot read the inputs\n");
         return 2;
     }
@@ -287,6 +292,14 @@ static int run(char **argv) {
     EXPECT_CODE(wc_profile(h, NULL, NULL, 0), (int32_t)n_pts);
     EXPECT_CODE(wc_profile(h, py_buf, pz_buf, n_pts - 1), WC_ERR_SIZE);
     uint64_t d0 = digest(h);
+    {
+        /* the Rust side's starting state, byte for byte */
+        static unsigned char fresh[WC_STATE_SIZE_MAX];
+        int32_t n = wc_save(h, 0, fresh, sizeof fresh);
+        CHECK(n > 0 && (size_t)n == initial_len && memcmp(fresh, initial, initial_len) == 0,
+              "fresh state (%d bytes) differs from INITIAL.state (%zu bytes)", (int)n,
+              initial_len);
+    }
 
     static unsigned char slot_a[WC_STATE_SIZE_MAX], slot_b[WC_STATE_SIZE_MAX];
     int32_t len_a = 0, len_b = 0;
@@ -419,6 +432,7 @@ static int run(char **argv) {
     for (size_t i = half; i < n_recs; i++) {
         int32_t e = wc_push(h2, &recs[i]);
         CHECK(e >= 0, "continued push %zu: %d", i, (int)e);
+        if (e < 0) break;
     }
     uint64_t d_cont = digest(h2);
     CHECK(d_cont == d_final, "continued run 0x%016" PRIx64 " vs 0x%016" PRIx64, d_cont, d_final);
@@ -431,12 +445,25 @@ static int run(char **argv) {
     EXPECT_CODE(wc_restore(mem2, size, table, 100, slot_a, (size_t)len_a, NULL, 0, NULL),
                 WC_ERR_TABLE);
 
+    /* ---- a unit starting from INITIAL.state (no profile loader) ---- */
+    EXPECT_CODE(wc_restore(mem2, size, table, table_len, initial, initial_len, NULL, 0, &seq),
+                WC_OK);
+    CHECK(seq == 0, "initial seq %u", seq);
+    CHECK(digest(h2) == d0, "initial profile");
+    for (size_t i = 0; i < n_recs; i++) {
+        int32_t e = wc_push(h2, &recs[i]);
+        CHECK(e >= 0, "push from the initial state %zu: %d", i, (int)e);
+        if (e < 0) break;
+    }
+    CHECK(digest(h2) == d_final, "run from the initial state");
+
     EXPECT_CODE(wc_release(h), WC_OK);
     EXPECT_CODE(wc_push(h, &recs[0]), WC_ERR_HANDLE);
 
     free(mem);
     free(mem2);
     free(table);
+    free(initial);
     free(recs);
     free(y);
     free(z);
@@ -457,8 +484,8 @@ static void *thread_main(void *arg) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 4) {
-        fprintf(stderr, "usage: %s TABLE.lut REPLAY.csv PROFILE.txt\n", argv[0]);
+    if (argc != 5) {
+        fprintf(stderr, "usage: %s TABLE.lut REPLAY.csv PROFILE.txt INITIAL.state\n", argv[0]);
         return 2;
     }
     unsigned char *stack = aligned_alloc(4096, STACK_BYTES);
