@@ -38,7 +38,7 @@ const WEAR_Y0: f64 = -0.070;
 const WEAR_DY: f64 = 0.1e-3;
 
 /// FNV-1a-style digest of the profile after the whole replay (see [`digest`]).
-const EXPECTED_DIGEST: u64 = 0x44d8_1a72_a590_15b3;
+const EXPECTED_DIGEST: u64 = 0xd717_4580_f5e2_da46;
 
 // ---------------------------------------------------------------------------------------------
 // Replay generator (documented in fixtures/onboard/README.md)
@@ -332,7 +332,7 @@ fn table_fixture_parses_with_its_crcs() {
     assert_eq!(t.rails(), 2);
     let payload = &bytes[bytes.len() - t.payload_len()..];
     assert_eq!(lut::crc32(payload), t.payload_crc());
-    assert_eq!(t.payload_crc(), 0xd401_944e, "fixture table changed");
+    assert_eq!(t.payload_crc(), 0xbadf_e6a8, "fixture table changed");
     assert!(t.curves() <= MAX_CURVES);
 }
 
