@@ -100,18 +100,28 @@ pub fn metrics(wheel: &CliProfile, t: &Track<'_>) -> Result<Metrics> {
     })
 }
 
-/// Largest |a − b| of two Δr functions on the same grid restricted to |y| ≤ `range` \[m\];
+/// Mean |a − b| of two Δr functions on the same grid over |y| ≤ `range` \[m\];
 /// `f64::INFINITY` if either is missing (forces a fresh MBS run in the adaptive strategy).
+///
+/// The mean, not the maximum: at the onset of flange contact Δr jumps by 10–20 mm, so a lateral
+/// shift δ of the onset (flange wear) gives a maximum difference of the whole jump after any
+/// wear, but a mean of ≈ δ · jump / (2·range) — proportional to how much the geometry the
+/// vehicle sees has changed.
 pub fn dr_drift(a: &[f64], b: &[f64], range: f64) -> f64 {
     if a.is_empty() || a.len() != b.len() {
         return f64::INFINITY;
     }
-    a.iter()
+    let (sum, n) = a
+        .iter()
         .zip(b)
         .enumerate()
         .filter(|(i, _)| DR_GRID.at(*i).abs() <= range + 1e-12)
-        .map(|(_, (x, y))| (x - y).abs())
-        .fold(0.0, f64::max)
+        .fold((0.0, 0usize), |(s, n), (_, (x, y))| (s + (x - y).abs(), n + 1));
+    if n == 0 {
+        f64::INFINITY
+    } else {
+        sum / n as f64
+    }
 }
 
 /// Area between `initial` and `worn` (∫ (z_worn − z_initial) dy over their common lateral
@@ -153,13 +163,13 @@ mod tests {
     }
 
     #[test]
-    fn drift_is_max_abs_difference_in_range() {
+    fn drift_is_mean_abs_difference_in_range() {
         let n = DR_GRID.len().unwrap();
         let a = vec![0.0; n];
         let mut b = vec![0.0; n];
         b[0] = 1.0; // y = −10 mm, outside ±8 mm
-        b[n / 2] = 2e-4;
-        assert_eq!(dr_drift(&a, &b, 8e-3), 2e-4);
+        b[n / 2] = 161.0 * 2e-4; // one of the 161 points within ±8 mm
+        assert!((dr_drift(&a, &b, 8e-3) - 2e-4).abs() < 1e-15);
         assert_eq!(dr_drift(&a, &[], 8e-3), f64::INFINITY);
     }
 }

@@ -9,10 +9,11 @@ use std::str::FromStr;
 use anyhow::{bail, Context, Error, Result};
 
 /// Default tolerance of the adaptive strategy on the rolling-radius difference function \[m\]:
-/// the largest change of Δr(y) over |y| ≤ [`DRIFT_RANGE`] since the table was made.
-pub const DEFAULT_DR_TOL: f64 = 0.3e-3;
+/// the mean change of Δr(y) over |y| ≤ [`DRIFT_RANGE`] since the table was made
+/// ([`super::metrics::dr_drift`]).
+pub const DEFAULT_DR_TOL: f64 = 0.5e-3;
 /// Default tolerance of the adaptive strategy on the equivalent conicity (3 mm amplitude).
-pub const DEFAULT_CONICITY_TOL: f64 = 0.03;
+pub const DEFAULT_CONICITY_TOL: f64 = 0.05;
 /// Lateral range of the Δr comparison \[m\] (the MBS output's eta stays well inside it).
 pub const DRIFT_RANGE: f64 = 8e-3;
 
@@ -29,7 +30,7 @@ pub enum Strategy {
     /// reaches D \[m\].
     Depth(f64),
     /// MBS at step 1 and then whenever the contact geometry has drifted from the table's:
-    /// max |Δr_now(y) − Δr_table(y)| > `dr_tol` \[m\] over |y| ≤ [`DRIFT_RANGE`], or
+    /// mean |Δr_now(y) − Δr_table(y)| > `dr_tol` \[m\] over |y| ≤ [`DRIFT_RANGE`], or
     /// |tan γe_now − tan γe_table| > `conicity_tol`.
     Adaptive {
         /// Tolerance on the Δr function \[m\].
@@ -173,7 +174,7 @@ mod tests {
             "first",
             "every:5",
             "depth:1",
-            "adaptive:0.3,0.03",
+            "adaptive:0.5,0.05",
         ] {
             let st: Strategy = s.parse().unwrap();
             assert_eq!(st.to_string(), s);
