@@ -1,19 +1,21 @@
 //! Firmware harness of wearcore on an emulated Cortex-M4F (QEMU mps2-an386), issue 6 §3.
 //!
-//! Runs the provisional workload (`workload.rs`, shared with the host test
-//! `tests/tests/firmware.rs`), compares its digest with `expected.rs` and exits QEMU through
-//! semihosting `SYS_EXIT_EXTENDED`: 0 = digest equal, 2 = digest mismatch, 3 = workload error,
-//! 101 = panic. It also reports instructions per workload part (SysTick under
-//! `-icount shift=7,align=off`: instructions = ticks × 40 ns / 128 ns) and the peak stack
-//! (stack painting). See docs/onboard.md.
+//! Restores `fixtures/onboard/initial.state` on the embedded look-up table
+//! `fixtures/onboard/short.lut` (`wearcore::estimator::Estimator::restore`), replays the
+//! recorded run `fixtures/onboard/replay.csv` (embedded as text, parsed on the target by
+//! `replay.rs`, shared with the host test `tests/tests/firmware.rs`) through
+//! `Estimator::push`, compares the profile digest and the counters with `expected.rs` and exits
+//! QEMU through semihosting `SYS_EXIT_EXTENDED`: 0 = digest equal, 2 = digest or counters differ,
+//! 3 = workload error, 101 = panic. It also reports instructions per accumulate-only record
+//! and per wear step (SysTick under `-icount shift=7,align=off`: instructions = ticks × 40 ns /
+//! 128 ns) and the peak stack (stack painting). See docs/onboard.md.
 #![no_std]
 #![no_main]
 
 mod expected;
-mod workload;
+mod replay;
 
 use core::cell::UnsafeCell;
-use core::hint::black_box;
 use core::mem::MaybeUninit;
 use core::sync::atomic::{AtomicU32, Ordering};
 
@@ -21,7 +23,7 @@ use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::hprintln;
 
-use workload::{Part, Scratch, PARTS};
+use wearcore::estimator::{Estimator, EstimatorError, EstimatorParams, EstimatorWork, Event};
 
 /// Exit QEMU with `code` (semihosting SYS_EXIT_EXTENDED, 0x20; `debug::exit` only gives 0/1).
 fn exit(code: u32) -> ! {
@@ -75,8 +77,9 @@ fn instructions(t: u64) -> u64 {
 // the distance from the initial SP (`_stack_start`) to the lowest overwritten word.
 
 const PAINT: u32 = 0xDEAD_BEEF;
-/// How far below the entry SP the stack is painted (the RAM budget is 64 KiB in total).
-const PAINT_BYTES: usize = 256 * 1024;
+/// How far below the entry SP the stack is painted at most (all of the RAM above the statics
+/// on mps2: the estimator's constructors need large stack temporaries).
+const PAINT_BYTES: usize = 4 * 1024 * 1024;
 
 extern "C" {
     static mut __ebss: u32;
@@ -113,40 +116,71 @@ fn stack_used(low: usize) -> usize {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The workspace lives in static memory (.bss): FASTSIM's 50 × 50 grid alone is 69,856 bytes.
+// The estimator and its workspace live in static memory (.bss): `Estimator<4096>` is ≈ 116 KB,
+// `EstimatorWork<4096, 1301>` ≈ 1.41 MB. Their constructors return by value, so they are called
+// in never-inlined functions (their temporaries are on the painted stack) and moved in place.
+
+/// Profile capacity (the wheel of `initial.state` has 2601 points, the table's rails 1279).
+const N: usize = 4096;
+/// Wear-grid bins: −70 mm + 0.1 mm × 1301 (as the CLI and the host tests).
+const M: usize = 1301;
+const WEAR_Y0: f64 = -0.070;
+const WEAR_DY: f64 = 0.1e-3;
 
 struct Static<T>(UnsafeCell<MaybeUninit<T>>);
-// SAFETY: single core, accessed once from `main` only.
+// SAFETY: single core, accessed from `harness` only.
 unsafe impl<T> Sync for Static<T> {}
 
-static SCRATCH: Static<Scratch> = Static(UnsafeCell::new(MaybeUninit::uninit()));
+static ESTIMATOR: Static<Estimator<'static, N>> = Static(UnsafeCell::new(MaybeUninit::uninit()));
+static WORK: Static<EstimatorWork<N, M>> = Static(UnsafeCell::new(MaybeUninit::uninit()));
 
-/// Initialise the small and `const`-constructible parts of the static workspace in place.
+/// `EstimatorWork::new` into the static workspace.
 #[inline(never)]
-fn init_rest(p: *mut Scratch) {
-    // SAFETY: `p` points to the static workspace, not yet referenced; the fields are written
-    // through raw pointers.
-    unsafe {
-        core::ptr::addr_of_mut!((*p).contact).write(wearcore::contact::ContactWork::new());
-        core::ptr::addr_of_mut!((*p).strips).write(wearcore::wear::StripWear::new());
-        core::ptr::addr_of_mut!((*p).slots).write([[0xFF; workload::SLOT]; 2]);
-    }
+fn init_work(p: *mut EstimatorWork<N, M>) -> Result<(), EstimatorError> {
+    let w = EstimatorWork::<N, M>::new(WEAR_Y0, WEAR_DY)?;
+    // SAFETY: `p` points to the static workspace, not referenced anywhere.
+    unsafe { p.write(w) };
+    Ok(())
 }
 
-/// Initialise the FASTSIM grid: `Fastsim::new()` returns by value, so its temporaries live on
-/// the stack of this (never inlined) function; the painted stack shows their cost.
+/// `Estimator::restore` of the initial state into the static estimator; returns the sequence
+/// number.
 #[inline(never)]
-fn init_fastsim(p: *mut Scratch) -> Result<(), wearcore::fastsim::FastsimError> {
-    let f = wearcore::fastsim::Fastsim::new()?;
-    // SAFETY: as in `init_rest`.
-    unsafe { core::ptr::addr_of_mut!((*p).fastsim).write(f) };
-    Ok(())
+fn init_estimator(p: *mut Estimator<'static, N>) -> Result<u32, EstimatorError> {
+    let (e, seq) = Estimator::<N>::restore(
+        replay::TABLE,
+        replay::INITIAL_STATE,
+        &[],
+        EstimatorParams::default(),
+    )?;
+    // SAFETY: as in `init_work`.
+    unsafe { p.write(e) };
+    Ok(seq)
 }
 
 #[entry]
 fn main() -> ! {
     let low = paint_stack();
     harness(low)
+}
+
+/// Ticks and count of one kind of push.
+#[derive(Default, Clone, Copy)]
+struct Span {
+    ticks: u64,
+    max: u64,
+    n: u32,
+}
+
+impl Span {
+    fn add(&mut self, t: u64) {
+        self.ticks += t;
+        self.max = self.max.max(t);
+        self.n += 1;
+    }
+    fn mean(&self) -> u64 {
+        instructions(self.ticks) / u64::from(self.n.max(1))
+    }
 }
 
 #[inline(never)]
@@ -157,88 +191,136 @@ fn harness(low: usize) -> ! {
     cp.SYST.clear_current();
     cp.SYST.enable_interrupt();
     cp.SYST.enable_counter();
+    hprintln!(
+        "wearcore firmware harness (mps2-an386, Cortex-M4F): replay through Estimator<{}>",
+        N
+    );
 
-    let p = SCRATCH.0.get() as *mut Scratch;
-    let t_init = ticks();
-    init_rest(p);
-    let stack_rest = stack_used(low);
-    let low = paint_stack();
-    if let Err(e) = init_fastsim(p) {
-        hprintln!("workspace init failed: {:?}", e);
+    let pw = WORK.0.get() as *mut EstimatorWork<N, M>;
+    let pe = ESTIMATOR.0.get() as *mut Estimator<'static, N>;
+    let t = ticks();
+    if let Err(e) = init_work(pw) {
+        hprintln!("EstimatorWork::new failed: {}", e);
         exit(3)
     }
-    let stack_fastsim = stack_used(low);
-    let init_ticks = ticks() - t_init;
-    // SAFETY: every field was written above; this is the only reference.
-    let s: &'static mut Scratch = unsafe { &mut *p };
-
+    let work_ticks = ticks() - t;
+    let stack_work = stack_used(low);
     let low = paint_stack();
-    let mut per_part = [0u64; PARTS];
-    let mut calls = [0u32; PARTS];
-    let t0 = ticks();
-    let mut last = t0;
-    let loads = black_box(workload::LOADS); // a run-time input: no folding on the build host
-    let r = workload::run(s, loads, &mut |part: Part| {
-        let now = ticks();
-        let k = part as usize;
-        if let (Some(t), Some(c)) = (per_part.get_mut(k), calls.get_mut(k)) {
-            *t += now - last;
-            *c += 1;
-        }
-        last = now;
-    });
-    let total = ticks() - t0;
-    let r = black_box(r);
-    let stack_run = stack_used(low);
-
-    let out = match r {
-        Ok(o) => o,
+    let t = ticks();
+    let seq = match init_estimator(pe) {
+        Ok(s) => s,
         Err(e) => {
-            hprintln!("workload error: {:?}", e);
+            hprintln!("Estimator::restore failed: {}", e);
             exit(3)
         }
     };
-    hprintln!("wearcore firmware harness (mps2-an386, Cortex-M4F)");
-    hprintln!(
-        "patches={} values={} state_record_bytes={}",
-        out.patches,
-        out.values,
-        out.state_len
+    let restore_ticks = ticks() - t;
+    let stack_restore = stack_used(low);
+    // SAFETY: both statics were written above; these are the only references.
+    let (est, work): (
+        &'static mut Estimator<'static, N>,
+        &'static mut EstimatorWork<N, M>,
+    ) = unsafe { (&mut *pe, &mut *pw) };
+
+    let low = paint_stack();
+    let (mut parse, mut accumulate, mut step, mut reject) = (
+        Span::default(),
+        Span::default(),
+        Span::default(),
+        Span::default(),
     );
-    let names = [
-        "profiles", "contact", "hertz", "fastsim", "wear", "state", "digest",
-    ];
-    for k in 0..PARTS {
-        hprintln!(
-            "instructions {}: {} in {} call(s)",
-            names[k],
-            instructions(per_part[k]),
-            calls[k]
-        );
+    let mut first = Span::default(); // the first push also predicts the first step
+    let t0 = ticks();
+    let mut last = t0;
+    for r in replay::records(replay::REPLAY_CSV) {
+        let rec = match r {
+            Ok(rec) => rec,
+            Err(e) => {
+                hprintln!("replay.csv: {:?}", e);
+                exit(3)
+            }
+        };
+        let now = ticks();
+        parse.add(now - last);
+        let ev = est.push(&rec, work);
+        let after = ticks();
+        let dt = after - now;
+        last = after;
+        match ev {
+            Ok(Event::WearStep { report }) => {
+                step.add(dt);
+                hprintln!(
+                    "wear step {}: after {} m, max depth {} m, {} instructions",
+                    step.n,
+                    report.distance,
+                    report.max_depth,
+                    instructions(dt)
+                );
+            }
+            Ok(Event::Rejected(_)) => reject.add(dt),
+            Ok(_) if first.n == 0 && accumulate.n == 0 => first.add(dt),
+            Ok(_) => accumulate.add(dt),
+            Err(e) => {
+                hprintln!("push failed after {} records: {}", est.records(), e);
+                exit(3)
+            }
+        }
     }
+    let total = ticks() - t0;
+    let stack_run = stack_used(low);
+    let digest = est.profile_digest();
+
     hprintln!(
-        "instructions workspace init: {}; workload total: {}",
-        instructions(init_ticks),
-        instructions(total)
+        "restored seq {}; records accepted {}, rejected {}, wear steps {}, distance {} m, pending {} m",
+        seq,
+        est.records(),
+        est.rejected(),
+        est.steps(),
+        est.distance(),
+        est.distance_since_step()
     );
     hprintln!(
-        "stack peak from the initial SP: workload {} bytes; workspace init: FASTSIM {} bytes, rest {} bytes",
+        "instructions: EstimatorWork::new {}, Estimator::restore {}",
+        instructions(work_ticks),
+        instructions(restore_ticks)
+    );
+    hprintln!(
+        "instructions per push: accumulate-only {} (mean of {}, max {}), first push (predicts) {}, wear step {} (mean of {}, max {}), rejected {} (mean of {}); CSV parse {} per line",
+        accumulate.mean(),
+        accumulate.n,
+        instructions(accumulate.max),
+        first.mean(),
+        step.mean(),
+        step.n,
+        instructions(step.max),
+        reject.mean(),
+        reject.n,
+        parse.mean()
+    );
+    hprintln!("instructions replay total: {}", instructions(total));
+    hprintln!(
+        "stack peak from the initial SP: replay {} bytes; EstimatorWork::new {} bytes, Estimator::restore {} bytes",
         stack_run,
-        stack_fastsim,
-        stack_rest
+        stack_work,
+        stack_restore
     );
     hprintln!(
-        "size_of: Scratch {} bytes, Fastsim {} bytes",
-        core::mem::size_of::<Scratch>(),
-        core::mem::size_of::<wearcore::fastsim::Fastsim<{ workload::GRID }, { workload::GRID }>>()
+        "size_of: Estimator<{}> {} bytes, EstimatorWork<{}, {}> {} bytes",
+        N,
+        core::mem::size_of::<Estimator<'static, N>>(),
+        N,
+        M,
+        core::mem::size_of::<EstimatorWork<N, M>>()
     );
     let want = expected::EXPECTED_DIGEST;
-    hprintln!("digest=0x{:016x} expected=0x{:016x}", out.digest, want);
-    if out.digest == want {
+    hprintln!("digest=0x{:016x} expected=0x{:016x}", digest, want);
+    let counters = (est.records(), est.rejected()) == expected::EXPECTED_RECORDS
+        && est.steps() == expected::EXPECTED_STEPS;
+    if digest == want && counters {
         hprintln!("digest OK");
         exit(0)
     } else {
-        hprintln!("digest MISMATCH");
+        hprintln!("digest or counters MISMATCH");
         exit(2)
     }
 }
