@@ -1,73 +1,139 @@
-//! Host side of the firmware harness (docs/onboard.md, issue 6 §3): runs the firmware's
-//! provisional workload (`core/firmware/src/workload.rs`, included verbatim) on the build
-//! host and checks its digest against `core/firmware/src/expected.rs`, the constant the
-//! firmware compares with on the Cortex-M4F under QEMU (`.ci/run`, section "firmware"). Host and
-//! target each compute the digest independently; equality of both with the constant is the
-//! bit-identity check (libm and plain IEEE arithmetic give the same bits on both).
+//! Host side of the firmware harness (docs/onboard.md, issue 6 §3). The firmware
+//! (`core/firmware`, run under QEMU mps2-an386 by `.ci/run`, section "firmware") restores
+//! `fixtures/onboard/initial.state` on `fixtures/onboard/short.lut`, replays
+//! `fixtures/onboard/replay.csv` through `Estimator<4096>` and compares the profile digest with
+//! `core/firmware/src/expected.rs`. This test does the same on the build host, independently:
+//! it includes the firmware's parser (`core/firmware/src/replay.rs`) and `expected.rs` verbatim
+//! (`#[path]`), checks the parser against a plain std parse of the same file, runs the replay
+//! through `Estimator` on x86_64 and asserts the digest and counters equal the firmware's
+//! constants. Host and target each compute the digest; equality of both with the constant is
+//! the bit-identity check (libm and plain IEEE arithmetic give the same bits on both).
 
 #[allow(dead_code)]
 #[path = "../../core/firmware/src/expected.rs"]
 mod expected;
 #[allow(dead_code)]
-#[path = "../../core/firmware/src/workload.rs"]
-mod workload;
+#[path = "../../core/firmware/src/replay.rs"]
+mod replay;
 
-use wearcore::contact::ContactWork;
-use wearcore::fastsim::Fastsim;
-use wearcore::wear::StripWear;
-use workload::{Part, Scratch, PARTS};
+use wearcore::estimator::{Estimator, EstimatorParams, EstimatorWork, UsageRecord};
+use wearcore_tests::fixture;
 
-fn scratch() -> Box<Scratch> {
-    Box::new(Scratch {
-        contact: ContactWork::new(),
-        fastsim: Fastsim::new().unwrap(),
-        strips: StripWear::new(),
-        slots: [[0xFF; workload::SLOT]; 2],
-    })
+/// As the firmware (`core/firmware/src/main.rs`).
+const N: usize = 4096;
+const M: usize = 1301;
+const WEAR_Y0: f64 = -0.070;
+const WEAR_DY: f64 = 0.1e-3;
+
+/// The firmware embeds the fixture files themselves (not copies).
+#[test]
+fn firmware_embeds_the_fixtures() {
+    let read = |p: &str| std::fs::read(fixture(p)).unwrap();
+    assert!(replay::TABLE == read("onboard/short.lut").as_slice());
+    assert!(replay::INITIAL_STATE == read("onboard/initial.state").as_slice());
+    assert!(replay::REPLAY_CSV.as_bytes() == read("onboard/replay.csv").as_slice());
 }
 
-#[test]
-fn host_digest_equals_the_firmware_constant() {
-    let mut s = scratch();
-    let mut calls = [0u32; PARTS];
-    let out = workload::run(&mut s, workload::LOADS, &mut |p: Part| {
-        calls[p as usize] += 1
-    })
-    .unwrap();
-    println!(
-        "host digest = 0x{:016x} ({} patches, {} values, state record {} bytes)",
-        out.digest, out.patches, out.values, out.state_len
-    );
-    // Every position yields at least one patch per wheel; each patch runs Hertz, FASTSIM, wear.
-    assert!(
-        out.patches as usize >= 2 * workload::POSITIONS.len(),
-        "{out:?}"
-    );
-    assert_eq!(
-        calls[Part::Contact as usize] as usize,
-        workload::POSITIONS.len()
-    );
-    for p in [Part::Hertz, Part::Fastsim, Part::Wear] {
-        assert_eq!(calls[p as usize], out.patches);
-    }
-    assert_eq!(
-        out.digest,
-        expected::EXPECTED_DIGEST,
-        "host digest 0x{:016x} differs from core/firmware/src/expected.rs: if the change of \
-         the workload or of the core's numerics is intended, update the constant and run the \
-         firmware under QEMU (.ci/run)",
-        out.digest
-    );
+/// Bit identity of two records (NaN == NaN).
+fn same(a: &UsageRecord, b: &UsageRecord) -> bool {
+    a.distance.to_bits() == b.distance.to_bits()
+        && a.speed.to_bits() == b.speed.to_bits()
+        && a.curvature.to_bits() == b.curvature.to_bits()
+        && a.cant.to_bits() == b.cant.to_bits()
+        && a.lubricated == b.lubricated
 }
 
-/// The digest reacts to the inputs (a changed load gives another digest) and is repeatable.
+/// The firmware's parser gives the records of a plain std parse, bit for bit.
 #[test]
-fn digest_depends_on_the_inputs() {
-    let mut s = scratch();
-    let a = workload::run(&mut s, workload::LOADS, &mut |_| {}).unwrap();
-    let b = workload::run(&mut s, workload::LOADS, &mut |_| {}).unwrap();
-    assert_eq!(a, b);
-    let l = workload::LOADS;
-    let c = workload::run(&mut s, [l[0] * (1.0 + 1e-12), l[1]], &mut |_| {}).unwrap();
-    assert_ne!(a.digest, c.digest);
+fn firmware_parser_matches_a_std_parse() {
+    let text = std::fs::read_to_string(fixture("onboard/replay.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(replay::HEADER));
+    let want: Vec<UsageRecord> = lines
+        .map(|l| {
+            let f: Vec<f64> = l
+                .split(',')
+                .map(|s| {
+                    if s.is_empty() {
+                        f64::NAN
+                    } else {
+                        s.parse().unwrap()
+                    }
+                })
+                .collect();
+            assert_eq!(f.len(), 5, "{l}");
+            UsageRecord {
+                distance: f[0],
+                speed: f[1],
+                curvature: f[2],
+                cant: f[3],
+                lubricated: f[4] as u8,
+            }
+        })
+        .collect();
+    let got: Vec<UsageRecord> = replay::records(&text).map(|r| r.unwrap()).collect();
+    assert_eq!(got.len(), want.len());
+    assert_eq!(got.len(), 413);
+    assert!(got.iter().zip(&want).all(|(a, b)| same(a, b)));
+    // Errors, not panics, on malformed input.
+    assert_eq!(
+        replay::records("x\n1,2,3,4,0\n").next(),
+        Some(Err(replay::ReplayError::Header))
+    );
+    let bad = format!(
+        "{}\n1,2,3,4,0\n1,2,3\n1,2,x,4,0\n1,2,3,4,0,5\n",
+        replay::HEADER
+    );
+    let r: Vec<_> = replay::records(&bad).collect();
+    assert!(r[0].is_ok());
+    assert_eq!(r[1], Err(replay::ReplayError::Fields(3)));
+    assert_eq!(r[2], Err(replay::ReplayError::Number(4)));
+    assert_eq!(r[3], Err(replay::ReplayError::Fields(5)));
+}
+
+/// The firmware's run on the host: restore, replay, digest = the firmware's constant.
+#[test]
+fn host_replay_digest_equals_the_firmware_constant() {
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(|| {
+            let (est, seq) = Estimator::<N>::restore(
+                replay::TABLE,
+                replay::INITIAL_STATE,
+                &[],
+                EstimatorParams::default(),
+            )
+            .unwrap();
+            assert_eq!(seq, 0);
+            let mut est = Box::new(est);
+            let mut work: Box<EstimatorWork<N, M>> =
+                Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+            for r in replay::records(replay::REPLAY_CSV) {
+                est.push(&r.unwrap(), &mut work).unwrap();
+            }
+            let digest = est.profile_digest();
+            println!(
+                "host digest = 0x{digest:016x} ({} accepted, {} rejected, {} steps)",
+                est.records(),
+                est.rejected(),
+                est.steps()
+            );
+            assert_eq!((est.records(), est.rejected()), expected::EXPECTED_RECORDS);
+            assert_eq!(est.steps(), expected::EXPECTED_STEPS);
+            assert!(
+                expected::EXPECTED_STEPS >= 2,
+                "issue 6 §3: at least two wear steps"
+            );
+            assert_eq!(
+                digest,
+                expected::EXPECTED_DIGEST,
+                "host digest 0x{digest:016x} differs from core/firmware/src/expected.rs: if the \
+                 change of the fixtures or of the core's numerics is intended, update the \
+                 constant (and EXPECTED_DIGEST of tests/tests/estimator.rs) and run the firmware \
+                 under QEMU (.ci/run)"
+            );
+        })
+        .unwrap()
+        .join()
+        .unwrap();
 }
