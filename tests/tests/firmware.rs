@@ -120,10 +120,7 @@ fn host_replay_digest_equals_the_firmware_constant() {
             );
             assert_eq!((est.records(), est.rejected()), expected::EXPECTED_RECORDS);
             assert_eq!(est.steps(), expected::EXPECTED_STEPS);
-            assert!(
-                expected::EXPECTED_STEPS >= 2,
-                "issue 6 §3: at least two wear steps"
-            );
+            assert!(est.steps() >= 2, "issue 6 §3: at least two wear steps");
             assert_eq!(
                 digest,
                 expected::EXPECTED_DIGEST,
