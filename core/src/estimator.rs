@@ -857,7 +857,7 @@ impl<'t, const N: usize> Estimator<'t, N> {
 
     /// FNV-1a-style 64-bit digest of the profile: for every point in order, `y.to_bits()` then
     /// `z.to_bits()` folded as one word each, `h = (h ^ w) · 0x100000001b3` from the offset
-    /// `0xcbf29ce484222325` (the firmware harness's `Digest`).
+    /// `0xcbf29ce484222325` (the digest the firmware harness and the host tests compare).
     pub fn profile_digest(&self) -> u64 {
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for (y, z) in self.profile.y().iter().zip(self.profile.z().iter()) {

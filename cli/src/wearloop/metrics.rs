@@ -116,7 +116,9 @@ pub fn dr_drift(a: &[f64], b: &[f64], range: f64) -> f64 {
         .zip(b)
         .enumerate()
         .filter(|(i, _)| DR_GRID.at(*i).abs() <= range + 1e-12)
-        .fold((0.0, 0usize), |(s, n), (_, (x, y))| (s + (x - y).abs(), n + 1));
+        .fold((0.0, 0usize), |(s, n), (_, (x, y))| {
+            (s + (x - y).abs(), n + 1)
+        });
     if n == 0 {
         f64::INFINITY
     } else {
