@@ -764,3 +764,50 @@ fn vertical_level_modulates_wheel_loads_like_the_spring_damper() {
     .unwrap();
     assert!(flat.iter().all(|r| (r.wheel_load - q0).abs() < 1e-6 * q0));
 }
+
+/// `eta` of the MBS output is the wheel–rail *relative* displacement: on straight track whose
+/// alignment is shifted by a uniform 3 mm (a pure offset of both rails, no curvature), the coach
+/// follows the rails, its wheelsets sit 3 mm to the left of the nominal centre line, and the
+/// recorded eta — what the contact geometry sees and the wear step re-detects contact at — is
+/// that of the coach on ideal track, with the contacts where it has them. (Before the fix eta
+/// was the displacement from the nominal track, 3 mm here.)
+#[test]
+fn eta_is_relative_to_the_displaced_rails() {
+    let tc = TypeCurve::parse("radius=straight,speed=65,length=40,entry=10,exit=10").unwrap();
+    let layout = TrackLayout::new(&tc).unwrap();
+    let n = 200;
+    let dist: Vec<f64> = (0..n).map(|i| -50.0 + i as f64).collect();
+    let irr = Irregularity::from_samples(dist, vec![3e-3; n], vec![0.0; n]).unwrap();
+    let opts = SimOptions {
+        step: step(),
+        initial_lateral: [3e-3; 4],
+        ..SimOptions::default()
+    };
+    let recs = simulate(&coach(), &layout, Some(&irr), tables(), &opts).unwrap();
+    let ideal_opts = SimOptions {
+        step: step(),
+        ..SimOptions::default()
+    };
+    let ideal = simulate(&coach(), &layout, None, tables(), &ideal_opts).unwrap();
+    assert!(!recs.is_empty());
+    assert_eq!(recs.len(), ideal.len());
+    for (r, c) in recs.iter().zip(&ideal) {
+        assert_eq!(r.wheel, c.wheel);
+        assert!(
+            // the wheelsets start 3 mm out with bogies and car body centred: a transient of
+            // ≈ 0.06 mm before they settle; the old, absolute eta would be off by 3 mm
+            (r.eta - c.eta).abs() < 0.1e-3,
+            "{}: eta {} mm vs {} mm on ideal track",
+            r.wheel,
+            r.eta * 1e3,
+            c.eta * 1e3
+        );
+        assert!(
+            (r.result.y_wheel - c.result.y_wheel).abs() < 1e-3,
+            "{}: y_wheel {} mm vs {} mm on ideal track",
+            r.wheel,
+            r.result.y_wheel * 1e3,
+            c.result.y_wheel * 1e3
+        );
+    }
+}
