@@ -11,7 +11,7 @@
 //!   `error: no global memory allocator found but one is required`.
 //!
 //! The exported probe really calls wearcore's API (profile spline, Hertz solver, S1002
-//! standard profile) so that the code is compiled and linked, not just type-checked.
+//! standard profile, look-up table, CRC, state slots) so that the code is compiled and linked, not just type-checked.
 //! See `docs/ci.md`.
 #![no_std]
 #![warn(missing_docs)]
@@ -68,6 +68,17 @@ pub extern "C" fn wearcore_nostd_probe() -> f64 {
     }
 
     acc += standard::s1002_z(black_box(0.0)).unwrap_or(f64::NAN);
+
+    // The onboard path: look-up table parsing, CRC, state slots (the estimator and the wear step
+    // are linked by the firmware harness, which has no allocator either).
+    let junk = black_box([0u8; 32]);
+    if wearcore::lut::Table::parse(&junk).is_ok() {
+        acc += f64::NAN;
+    }
+    acc += f64::from(wearcore::lut::crc32(black_box(b"123456789")) & 0xff);
+    if wearcore::state::restore_bytes(&junk, &junk).is_ok() {
+        acc += f64::NAN;
+    }
 
     black_box(acc)
 }
