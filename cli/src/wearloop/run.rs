@@ -281,6 +281,8 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         Some(p) => Some(std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?),
         None => None,
     };
+    // measures of the current profile (the recorder computes them once per step)
+    let mut current = m0.clone();
     let mut table_metrics = m0;
     let mut since = SinceMbs::default();
     let mut distance = 0.0f64;
@@ -296,7 +298,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         }
         step += 1;
         let t0 = Instant::now();
-        strategy_drift(opts.strategy, &mut since, &profile, &table_metrics, &track0);
+        strategy_drift(opts.strategy, &mut since, &current, &table_metrics);
         let run_mbs = match (step, &table_bytes) {
             (_, None) => true,
             // a table given with --table replaces the first MBS run
@@ -316,8 +318,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             mbs_runs += 1;
             since = SinceMbs::default();
             at_mbs.clone_from(&rec.accumulated);
-            table_metrics = metrics::metrics(&profile, &track0)
-                .with_context(|| format!("step {step}: measures"))?;
+            table_metrics = current.clone();
         }
         let bytes = table_bytes
             .as_deref()
@@ -347,7 +348,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         )
         .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
         distance += report.distance;
-        rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
+        current = rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
         since.steps += 1;
         since.max_depth = rec
             .accumulated
@@ -482,20 +483,14 @@ impl<'a> Recorder<'a> {
     }
 }
 
-/// Updates the geometry-drift measures of `since` for the adaptive strategy (no-op otherwise).
-fn strategy_drift(
-    strategy: Strategy,
-    since: &mut SinceMbs,
-    profile: &CliProfile,
-    table: &Metrics,
-    track: &Track<'_>,
-) {
+/// Updates the geometry-drift measures of `since` for the adaptive strategy (no-op otherwise):
+/// the current profile's measures `now` against those of the profile the table was made with.
+fn strategy_drift(strategy: Strategy, since: &mut SinceMbs, now: &Metrics, table: &Metrics) {
     if !strategy.uses_drift() {
         return;
     }
-    let dr = metrics::delta_r(profile, track).unwrap_or_default();
-    since.dr_drift = metrics::dr_drift(&dr, &table.delta_r, DRIFT_RANGE);
-    since.conicity_drift = match (metrics::conicity_of(&dr), table.conicity) {
+    since.dr_drift = metrics::dr_drift(&now.delta_r, &table.delta_r, DRIFT_RANGE);
+    since.conicity_drift = match (now.conicity, table.conicity) {
         (Some(a), Some(b)) => (a - b).abs(),
         _ => f64::INFINITY,
     };
