@@ -91,36 +91,6 @@ fn header_is_current() {
 // ---------------------------------------------------------------------------------------------
 // Inputs
 
-fn parse_replay(text: &str) -> Vec<UsageRecord> {
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or("");
-    assert_eq!(
-        header,
-        "distance_m,speed_mps,curvature_per_m,cant_m,lubricated"
-    );
-    lines
-        .filter(|l| !l.is_empty())
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 5, "{l}");
-            let num = |s: &str| {
-                if s.is_empty() {
-                    f64::NAN
-                } else {
-                    s.parse::<f64>().unwrap()
-                }
-            };
-            UsageRecord {
-                distance: num(f[0]),
-                speed: num(f[1]),
-                curvature: num(f[2]),
-                cant: num(f[3]),
-                lubricated: f[4].parse().unwrap(),
-            }
-        })
-        .collect()
-}
-
 fn wheel() -> Box<Profile<N>> {
     setup::load_profile(
         &fixture("profiles/s1002.prw"),
@@ -313,7 +283,7 @@ fn c_program() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let recs = parse_replay(&std::fs::read_to_string(&replay).unwrap());
+    let recs = wearcore_cli::wearloop::usage::read_usage(&replay).unwrap();
     let want = reference(std::fs::read(&table).unwrap(), recs);
     let t_ref = t1.elapsed();
     let o = child.wait_with_output().unwrap();

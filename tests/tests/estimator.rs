@@ -29,6 +29,7 @@ use wearcore::state;
 use wearcore::wearstep::{self, Rig, StepReport, WearStepParams, WearWork};
 use wearcore_cli::formats::ProfileKind;
 use wearcore_cli::setup::{self, LoadOptions};
+use wearcore_cli::wearloop::usage::read_usage;
 use wearcore_tests::fixture;
 
 /// Profile capacity and wear grid of `wearcore-cli run` (cli/src/setup.rs, wearloop/run.rs).
@@ -125,38 +126,9 @@ fn generate_replay() -> String {
     out
 }
 
-/// Parse the replay CSV (empty cant = unknown = NaN).
-fn parse_replay(text: &str) -> Vec<UsageRecord> {
-    let mut lines = text.lines();
-    assert_eq!(
-        lines.next(),
-        Some("distance_m,speed_mps,curvature_per_m,cant_m,lubricated")
-    );
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 5, "{l}");
-            let num = |s: &str| {
-                if s.is_empty() {
-                    f64::NAN
-                } else {
-                    s.parse::<f64>().unwrap()
-                }
-            };
-            UsageRecord {
-                distance: num(f[0]),
-                speed: num(f[1]),
-                curvature: num(f[2]),
-                cant: num(f[3]),
-                lubricated: f[4].parse().unwrap(),
-            }
-        })
-        .collect()
-}
-
+/// The replay fixture, parsed by the CLI's usage-log reader (empty cant = unknown = NaN).
 fn replay() -> Vec<UsageRecord> {
-    let text = std::fs::read_to_string(fixture("onboard/replay.csv")).unwrap();
-    parse_replay(&text)
+    read_usage(&fixture("onboard/replay.csv")).unwrap()
 }
 
 fn table_bytes() -> Vec<u8> {
@@ -348,7 +320,7 @@ fn replay_fixture_is_the_generators_output() {
         file == text,
         "fixtures/onboard/replay.csv differs from the generator"
     );
-    let recs = parse_replay(&file);
+    let recs = read_usage(&path).unwrap();
     let bad = recs
         .iter()
         .filter(|r| wearcore::estimator::validate_record(r).is_err());

@@ -17,6 +17,7 @@ mod expected;
 mod replay;
 
 use wearcore::estimator::{Estimator, EstimatorParams, EstimatorWork, UsageRecord};
+use wearcore_cli::wearloop::usage::read_usage;
 use wearcore_tests::fixture;
 
 /// As the firmware (`core/firmware/src/main.rs`).
@@ -43,34 +44,12 @@ fn same(a: &UsageRecord, b: &UsageRecord) -> bool {
         && a.lubricated == b.lubricated
 }
 
-/// The firmware's parser gives the records of a plain std parse, bit for bit.
+/// The firmware's parser gives the records of the CLI's std usage-log reader, bit for bit.
 #[test]
 fn firmware_parser_matches_a_std_parse() {
     let text = std::fs::read_to_string(fixture("onboard/replay.csv")).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(lines.next(), Some(replay::HEADER));
-    let want: Vec<UsageRecord> = lines
-        .map(|l| {
-            let f: Vec<f64> = l
-                .split(',')
-                .map(|s| {
-                    if s.is_empty() {
-                        f64::NAN
-                    } else {
-                        s.parse().unwrap()
-                    }
-                })
-                .collect();
-            assert_eq!(f.len(), 5, "{l}");
-            UsageRecord {
-                distance: f[0],
-                speed: f[1],
-                curvature: f[2],
-                cant: f[3],
-                lubricated: f[4] as u8,
-            }
-        })
-        .collect();
+    assert_eq!(text.lines().next(), Some(replay::HEADER));
+    let want = read_usage(&fixture("onboard/replay.csv")).unwrap();
     let got: Vec<UsageRecord> = replay::records(&text).map(|r| r.unwrap()).collect();
     assert_eq!(got.len(), want.len());
     assert_eq!(got.len(), 413);
