@@ -185,6 +185,9 @@ pub struct StepLimits {
     pub max_depth: f64,
     /// Maximum running distance per step \[m\] (default 1500 km).
     pub max_distance: f64,
+    /// Flange-contact tracking in simplified steps (`flange_tracking`, default `true`;
+    /// docs/wearstep.md "Flange-contact tracking").
+    pub flange_tracking: bool,
 }
 
 /// Smoothing cut-off wavelengths (`[smoothing]`, method.md §1.8) \[m\]; 0 = none.
@@ -447,6 +450,7 @@ struct RawWear {
 struct RawStep {
     max_depth_mm: Option<f64>,
     max_distance_km: Option<f64>,
+    flange_tracking: Option<bool>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -772,6 +776,7 @@ fn parse(text: &str, name: &str, base: &Path, stem: &str) -> Result<SimSet> {
             raw.step.max_distance_km.unwrap_or(1500.0),
             "step.max_distance_km",
         )? * 1e3,
+        flange_tracking: raw.step.flange_tracking.unwrap_or(true),
     };
     let smoothing = Smoothing {
         wear: non_negative(

@@ -102,8 +102,9 @@ fn run_writes_the_output_directory_and_compare_measures_the_difference() {
     }
     assert_eq!(rows[1]["mbs_run"], true);
     assert!((rows[1]["max_wear_mm"].as_f64().unwrap() - 0.1).abs() < 1e-12);
-    // The modified method from the classic run's first table: no MBS run at all; its step 1
-    // equals the classic step 1 (same table, same profile) bit for bit.
+    // The modified method from the classic run's first table: no MBS run at all; without
+    // flange tracking its step 1 equals the classic step 1 (same table, same profile) bit for
+    // bit (a table given with --table is of unknown origin: it is tracked by default).
     let t1 = tmp("table1.lut");
     ok(&["table", "build", set, t1.to_str().unwrap(), "--quiet"]);
     ok(&[
@@ -115,6 +116,7 @@ fn run_writes_the_output_directory_and_compare_measures_the_difference() {
         t1.to_str().unwrap(),
         "--max-steps",
         "2",
+        "--no-flange-tracking",
         "--quiet",
         "--out",
         b.to_str().unwrap(),

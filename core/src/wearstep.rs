@@ -7,6 +7,11 @@
 //!    `rails[key.rail]` mounted on both sides, wheelset yaw ignored as GENSYS KPF does). The
 //!    wheel loads are the stored totals of the two wheels. The roll of the previous sample of the
 //!    same wheelset seeds the roll iteration (deterministic: samples run in order).
+//!    With `params.tracking` ([`FlangeTracking`], *flange-contact tracking*, our addition for
+//!    samples simulated on another profile) the wheelset is first shifted laterally until the
+//!    flange patches of the controlling wheel carry the share of its load that its stored flange
+//!    contacts carried: on a worn flange the MBS would have pressed the wheelset further out
+//!    than the stored `eta` (docs/wearstep.md, "Flange-contact tracking").
 //! 2. **Matching** of the detected Winkler patches to the stored contacts
 //!    ([`crate::mbs::WheelRecord::contacts`], [`match_contacts`]): every detected patch belongs
 //!    to the loaded stored contact nearest in `y_wheel`; a stored contact shares its normal force
@@ -82,7 +87,7 @@
 
 use crate::contact::{
     ContactError, ContactGeometry, ContactPoint, ContactWork, DetectionParams, MountedRail,
-    MAX_CONTACTS,
+    WheelContacts, WheelsetContact, MAX_CONTACTS,
 };
 use crate::fastsim::{Fastsim, FastsimError, FastsimInput};
 use crate::hertz::{self, HertzError, Material};
@@ -129,6 +134,56 @@ pub struct WearStepParams {
     /// Resampling step of the updated profile \[m\] on the old profile's grid (default 0.05 mm,
     /// as the CLI loads profiles; 0 keeps the moved knots).
     pub profile_step: f64,
+    /// Flange-contact tracking for samples stored on another profile (module docs,
+    /// "Flange-contact tracking"); `None` re-detects at the stored `eta` as it is (default: the
+    /// step right after an MBS run, whose samples were simulated on this very profile).
+    pub tracking: Option<FlangeTracking>,
+}
+
+/// Flange-contact tracking of a simplified wear step (module docs, "Flange-contact tracking").
+/// \[our method, not from the source\]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlangeTracking {
+    /// A contact whose angle `|γ|` exceeds this is a flange contact \[rad\] (default 0.5 rad,
+    /// ≈ 29°: the S1002 tread stays below 10°, its flange face reaches 70°).
+    pub flange_angle: f64,
+    /// Largest lateral shift of the wheelset searched \[m\] (default 5 mm).
+    pub max_shift: f64,
+    /// First trial shift; the trials double up to `max_shift` \[m\] (default 0.05 mm).
+    pub first_shift: f64,
+    /// Width of the bracket at which the bisection stops \[m\] (default 1 µm).
+    pub tolerance: f64,
+    /// Samples whose detected flange share is within this of the stored one are kept at the
+    /// stored `eta` (default 0.05).
+    pub share_tolerance: f64,
+}
+
+impl Default for FlangeTracking {
+    fn default() -> Self {
+        Self {
+            flange_angle: 0.5,
+            max_shift: 5e-3,
+            first_shift: 0.05e-3,
+            tolerance: 1e-6,
+            share_tolerance: 0.05,
+        }
+    }
+}
+
+impl FlangeTracking {
+    fn is_valid(&self) -> bool {
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        pos(self.flange_angle)
+            && self.flange_angle < core::f64::consts::FRAC_PI_2
+            && pos(self.max_shift)
+            && pos(self.first_shift)
+            && pos(self.tolerance)
+            && self.first_shift <= self.max_shift
+            && self.tolerance <= self.first_shift
+            && self.share_tolerance.is_finite()
+            && self.share_tolerance >= 0.0
+            && self.share_tolerance < 1.0
+    }
 }
 
 impl Default for WearStepParams {
@@ -148,6 +203,7 @@ impl Default for WearStepParams {
             detection: DetectionParams::default(),
             symmetric: false,
             profile_step: 0.05e-3,
+            tracking: None,
         }
     }
 }
@@ -163,7 +219,8 @@ impl WearStepParams {
             && nonneg(self.profile_step)
             && pos(self.hardness)
             && self.material.is_valid()
-            && self.wear_maps.iter().all(|m| m.validate().is_ok());
+            && self.wear_maps.iter().all(|m| m.validate().is_ok())
+            && self.tracking.is_none_or(|t| t.is_valid());
         if ok {
             Ok(())
         } else {
@@ -398,6 +455,11 @@ pub struct StepReport {
     pub patches: u32,
     /// Loaded wheel samples without any detected patch (no wear).
     pub undetected: u32,
+    /// Wheelset samples re-detected at a shifted `eta` by flange-contact tracking.
+    pub tracked: u32,
+    /// Wheelset samples whose flange contact tracking could not restore (kept at the stored
+    /// `eta`): no shift within `max_shift`, or the two wheels asked for opposite shifts.
+    pub untracked: u32,
     /// Wheel samples stored as lifted (no load, no wear).
     pub lifted: u32,
     /// Fraction of the worn volume that fell outside the wear grid (lost) [-].
@@ -433,6 +495,8 @@ pub struct WearWork<const N: usize, const M: usize> {
     patches: u32,
     undetected: u32,
     lifted: u32,
+    tracked: u32,
+    untracked: u32,
     applied: bool,
 }
 
@@ -472,6 +536,8 @@ impl<const N: usize, const M: usize> WearWork<N, M> {
             patches: 0,
             undetected: 0,
             lifted: 0,
+            tracked: 0,
+            untracked: 0,
             applied: false,
         })
     }
@@ -490,6 +556,8 @@ impl<const N: usize, const M: usize> WearWork<N, M> {
         self.patches = 0;
         self.undetected = 0;
         self.lifted = 0;
+        self.tracked = 0;
+        self.untracked = 0;
         self.applied = false;
     }
 
@@ -813,6 +881,133 @@ pub fn lateral_curvature(p: &ContactPoint) -> f64 {
     }
 }
 
+/// Share of the stored normal force of a wheel carried by flange contacts (`|γ| > angle`);
+/// 0 for a lifted wheel.
+fn stored_flange_share(r: &WheelRecord, angle: f64) -> f64 {
+    let (mut flange, mut total) = (0.0, 0.0);
+    for c in r.contacts().iter().filter(|c| c.normal_force > 0.0) {
+        total += c.normal_force;
+        if math::abs(c.angle) > angle {
+            flange += c.normal_force;
+        }
+    }
+    if total > 0.0 {
+        flange / total
+    } else {
+        0.0
+    }
+}
+
+/// Share of the Winkler load of a wheel carried by its flange patches (`|γ| > angle`); 0 when
+/// nothing is detected.
+fn detected_flange_share(w: &WheelContacts, angle: f64) -> f64 {
+    let (mut flange, mut total) = (0.0, 0.0);
+    for p in w.flexible.iter().filter(|p| p.load > 0.0) {
+        total += p.load;
+        if math::abs(p.angle) > angle {
+            flange += p.load;
+        }
+    }
+    if total > 0.0 {
+        flange / total
+    } else {
+        0.0
+    }
+}
+
+/// Outcome of [`tracked_solve`] for one wheelset sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Tracked {
+    /// Detection at the stored `eta` already agreed with the stored flange share.
+    Kept,
+    /// Re-detected at a shifted `eta`.
+    Shifted,
+    /// No shift within `max_shift` reaches the stored share: stored `eta` kept.
+    Failed,
+}
+
+/// Contact at the stored `eta`, shifted laterally if needed until the flange patches of the
+/// controlling wheel carry the share of its Winkler load that its flange contacts carried in
+/// the stored sample (module docs, "Flange-contact tracking"). `records = [left, right]`.
+fn tracked_solve<const N: usize, const C: usize, const F: usize>(
+    geo: &ContactGeometry<'_, N>,
+    eta: f64,
+    loads: [f64; 2],
+    roll: f64,
+    records: [&WheelRecord; 2],
+    t: &FlangeTracking,
+    work: &mut ContactWork<C, F>,
+) -> Result<(WheelsetContact, Tracked), ContactError> {
+    let angle = t.flange_angle;
+    let at = geo.solve(eta, loads, roll, work)?;
+    let stored = records.map(|r| stored_flange_share(r, angle));
+    let found = at
+        .wheels
+        .each_ref()
+        .map(|w| detected_flange_share(w, angle));
+    // The controlling wheel: the one with the larger stored flange share, else (no stored
+    // flange contact) the one with a detected flange patch, whose share must go to 0.
+    let k = if stored[0] > 0.0 || stored[1] > 0.0 {
+        usize::from(stored[1] > stored[0])
+    } else {
+        usize::from(found[1] > found[0])
+    };
+    let (Some(&target), Some(&f0)) = (stored.get(k), found.get(k)) else {
+        return Ok((at, Tracked::Kept));
+    };
+    let miss = f0 - target;
+    if math::abs(miss) <= t.share_tolerance || (target == 0.0 && f0 == 0.0) {
+        return Ok((at, Tracked::Kept));
+    }
+    // A left flange closes as the wheelset moves left (+y), a right flange as it moves right;
+    // move toward the flange if it carries too little.
+    let toward = if k == 0 { 1.0 } else { -1.0 };
+    let dir = if miss < 0.0 { toward } else { -toward };
+    let crossed = |c: &WheelsetContact| {
+        let f = c
+            .wheels
+            .get(k)
+            .map_or(0.0, |w| detected_flange_share(w, angle));
+        if miss < 0.0 {
+            f >= target
+        } else {
+            f <= target
+        }
+    };
+    // Doubling trials bracket the crossing, bisection narrows it to `tolerance`; the contact of
+    // the crossed end is returned.
+    let mut lo = 0.0;
+    let mut shift = t.first_shift;
+    let mut hit = None;
+    loop {
+        let c = geo.solve(eta + dir * shift, loads, roll, work)?;
+        if crossed(&c) {
+            hit = Some(c);
+            break;
+        }
+        if shift >= t.max_shift {
+            break;
+        }
+        lo = shift;
+        shift = (2.0 * shift).min(t.max_shift);
+    }
+    let Some(mut best) = hit else {
+        return Ok((at, Tracked::Failed));
+    };
+    let mut hi = shift;
+    while hi - lo > t.tolerance {
+        let mid = 0.5 * (lo + hi);
+        let c = geo.solve(eta + dir * mid, loads, roll, work)?;
+        if crossed(&c) {
+            hi = mid;
+            best = c;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok((best, Tracked::Shifted))
+}
+
 /// Check a record and return its stored total normal force.
 fn record_load(r: &WheelRecord) -> Option<f64> {
     if !r.eta.is_finite() {
@@ -948,9 +1143,23 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
                 record_load(&recs[1]).unwrap_or(0.0),
             ];
             let eta = recs[0].eta;
-            let contact = geo
-                .solve(eta, loads, roll, &mut work.contact)
-                .map_err(|e| cerr(s, e))?;
+            let contact = match params.tracking {
+                None => geo.solve(eta, loads, roll, &mut work.contact),
+                Some(t) => {
+                    let pair = [&recs[0], &recs[1]];
+                    tracked_solve(&geo, eta, loads, roll, pair, &t, &mut work.contact).map(
+                        |(c, outcome)| {
+                            match outcome {
+                                Tracked::Kept => {}
+                                Tracked::Shifted => work.tracked += 1,
+                                Tracked::Failed => work.untracked += 1,
+                            }
+                            c
+                        },
+                    )
+                }
+            }
+            .map_err(|e| cerr(s, e))?;
             roll = contact.roll;
             for (k, side) in Side::BOTH.into_iter().enumerate() {
                 let j = jl + k;
@@ -1176,6 +1385,8 @@ pub fn apply_step<const N: usize, const M: usize>(
         worn_area,
         patches: work.patches,
         undetected: work.undetected,
+        tracked: work.tracked,
+        untracked: work.untracked,
         lifted: work.lifted,
         // (rounding can leave a −1e-14 "outside" volume when everything was placed)
         outside_fraction: if total > 0.0 {
@@ -1949,6 +2160,145 @@ mod tests {
             let e = wear_step(&mut p, &[0], &curves, &s.rig(), &params, &mut work()).unwrap_err();
             assert_eq!(e, WearStepError::WheelMap { wheel: 1 });
             assert!(std::format!("{e}").contains("wheel 1"));
+        });
+    }
+
+    /// The wheel profile of `s` translated laterally by `dy` (+ toward the field side).
+    fn translated(dy: f64) -> Box<P> {
+        let mut buf = vec![(0.0, 0.0); 8192];
+        let n = standard::s1002_blended_points(0.05e-3, &mut buf).unwrap();
+        for q in buf[..n].iter_mut() {
+            q.0 += dy;
+        }
+        let raw = P::from_points(ProfileKind::Wheel, &buf[..n]).unwrap();
+        Box::new(raw.resampled(0.05e-3).unwrap())
+    }
+
+    /// Flange tracking on a left wheel translated laterally by `dy` (the right wheel unchanged)
+    /// of the stored sample at `eta` on the untranslated profile: the stored left record, the
+    /// tracked contact, the outcome and the stored left flange share.
+    fn track_translated(
+        s: &Setup,
+        eta: f64,
+        dy: f64,
+        loads: [f64; 2],
+    ) -> (WheelRecord, WheelsetContact, Tracked, f64) {
+        let stored = s.detect(&s.wheel, eta, loads);
+        let rec = [
+            record(&stored[0], eta, &|_| [0.0; 3]),
+            record(&stored[1], eta, &|_| [0.0; 3]),
+        ];
+        let q = translated(dy);
+        let geo = ContactGeometry::new(
+            [&*q, &*s.wheel],
+            [&s.rails[0], &s.rails[0]],
+            WheelsetGeometry::default(),
+            &s.rig_track,
+            DetectionParams::default(),
+        )
+        .unwrap();
+        let mut cw = Box::new(ContactWork::<1024, 1024>::new());
+        let t = FlangeTracking::default();
+        let (c, outcome) =
+            tracked_solve(&geo, eta, loads, 0.0, [&rec[0], &rec[1]], &t, &mut cw).unwrap();
+        (
+            rec[0],
+            c,
+            outcome,
+            stored_flange_share(&rec[0], t.flange_angle),
+        )
+    }
+
+    /// A lateral translation of the wheel profile by `dy` is undone by a wheelset shift of
+    /// `−dy` (exactly, for the left wheel alone; the right wheel's tread contact moves with the
+    /// shift and changes the roll a little): tracking finds that shift and the stored flange
+    /// share. Translating the left flange 0.4 mm toward the gauge side opens it: at the stored
+    /// `eta` the flange carries nothing.
+    #[test]
+    fn tracking_undoes_a_translated_flange() {
+        big(|| {
+            let s = setup();
+            let loads = [50e3, 50e3];
+            let angle = FlangeTracking::default().flange_angle;
+            // the first eta (0.01 mm steps) at which the left flange carries load (on the new
+            // S1002 the share jumps from 0 to 1 there: the flange takes the whole load)
+            let eta = (0..1000)
+                .map(|i| i as f64 * 0.01e-3)
+                .find(|&e| detected_flange_share(&s.detect(&s.wheel, e, loads)[0], angle) > 0.0)
+                .expect("flange contact of the left wheel");
+            let dy = -0.4e-3;
+            let c_at = {
+                let q = translated(dy);
+                let geo = ContactGeometry::new(
+                    [&*q, &*s.wheel],
+                    [&s.rails[0], &s.rails[0]],
+                    WheelsetGeometry::default(),
+                    &s.rig_track,
+                    DetectionParams::default(),
+                )
+                .unwrap();
+                let mut cw = Box::new(ContactWork::<1024, 1024>::new());
+                geo.solve(eta, loads, 0.0, &mut cw).unwrap()
+            };
+            assert_eq!(detected_flange_share(&c_at.wheels[0], angle), 0.0);
+            let (_, c, outcome, target) = track_translated(&s, eta, dy, loads);
+            assert_eq!(outcome, Tracked::Shifted);
+            let shift = c.y - eta;
+            // the onset is resolved to the 0.01 mm of the scan above
+            assert!(
+                (shift + dy).abs() <= 0.011e-3,
+                "shift {shift:e} for a translation {dy:e}"
+            );
+            let share = detected_flange_share(&c.wheels[0], angle);
+            assert!(
+                share >= target && share < target + 0.05,
+                "{share} vs {target}"
+            );
+        });
+    }
+
+    /// The other way: a flange translated toward the rail touches at the stored `eta` of a
+    /// tread-only sample; tracking moves the wheelset away until it no longer does, by no more
+    /// than the translation.
+    #[test]
+    fn tracking_lifts_a_flange_the_sample_did_not_have() {
+        big(|| {
+            let s = setup();
+            let loads = [50e3, 50e3];
+            let angle = FlangeTracking::default().flange_angle;
+            // the last eta before the left flange carries load
+            let eta = (0..200)
+                .map(|i| i as f64 * 0.05e-3)
+                .take_while(|&e| {
+                    detected_flange_share(&s.detect(&s.wheel, e, loads)[0], angle) == 0.0
+                })
+                .last()
+                .unwrap();
+            let dy = 0.3e-3;
+            let (rec, c, outcome, target) = track_translated(&s, eta, dy, loads);
+            assert_eq!(target, 0.0);
+            assert!(!rec.contacts().is_empty());
+            assert_eq!(outcome, Tracked::Shifted);
+            assert_eq!(detected_flange_share(&c.wheels[0], angle), 0.0);
+            let shift = c.y - eta;
+            assert!(shift < 0.0 && -shift <= dy + 1e-6, "shift {shift:e}");
+        });
+    }
+
+    /// On the profile the samples were made on, detection already agrees: tracking keeps the
+    /// stored eta and returns exactly the untracked contact.
+    #[test]
+    fn tracking_keeps_samples_of_the_same_profile() {
+        big(|| {
+            let s = setup();
+            let loads = [50e3, 45e3];
+            for i in 0..40 {
+                let eta = -8e-3 + i as f64 * 0.4e-3;
+                let (_, c, outcome, _) = track_translated(&s, eta, 0.0, loads);
+                assert_eq!(outcome, Tracked::Kept, "eta {eta}");
+                let plain = s.detect(&s.wheel, eta, loads);
+                assert_eq!(c.wheels, plain);
+            }
         });
     }
 }

@@ -167,6 +167,7 @@ fn sd_falls_monotonically_in_a_sharp_curve() {
         progress: false,
         max_steps: Some(6),
         table: None,
+        flange_tracking: None,
     };
     let info = run(&set_file("sd", SHARP), &opts).unwrap();
     assert_eq!(info.mbs_runs, 6);

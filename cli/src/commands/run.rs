@@ -34,6 +34,10 @@ pub struct RunArgs {
     /// and `--max-steps` do not apply.
     #[arg(long, value_name = "FILE")]
     pub usage: Option<PathBuf>,
+    /// Re-detect the contact of simplified steps at the stored eta, as the source does, instead
+    /// of tracking the stored flange contacts (overrides the set's `[step] flange_tracking`).
+    #[arg(long)]
+    pub no_flange_tracking: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -76,6 +80,7 @@ pub fn run(a: &RunArgs) -> Result<()> {
         progress: !a.quiet,
         max_steps: a.max_steps,
         table: a.table.clone(),
+        flange_tracking: a.no_flange_tracking.then_some(false),
     };
     let info = run::run(&a.simset, &opts)?;
     eprintln!(

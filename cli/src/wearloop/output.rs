@@ -43,6 +43,13 @@ pub struct StepSummary {
     pub step_km: f64,
     /// Whether the step was limited by the distance cap instead of the depth limit.
     pub limited_by_distance: bool,
+    /// Wheelset samples re-detected at a shifted eta by flange-contact tracking
+    /// (simplified steps only; docs/wearstep.md).
+    #[serde(default)]
+    pub tracked_samples: u32,
+    /// Wheelset samples whose stored flange share tracking could not restore.
+    #[serde(default)]
+    pub untracked_samples: u32,
 }
 
 /// `run.json`.

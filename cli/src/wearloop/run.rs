@@ -61,6 +61,8 @@ pub struct RunOptions {
     /// Start from this look-up table instead of running the MBS at step 1 (its keys must be the
     /// set's cases).
     pub table: Option<PathBuf>,
+    /// Flange-contact tracking in simplified steps; `None` = the set's `[step] flange_tracking`.
+    pub flange_tracking: Option<bool>,
 }
 
 /// The fixed parts of a run: the set, its cases, rails and geometry, the wear-step parameters.
@@ -133,6 +135,8 @@ impl<'a> Prepared<'a> {
             },
             symmetric: set.symmetric,
             profile_step: setup::WHEEL_RESAMPLE_STEP,
+            // set per step: only samples simulated on another profile are tracked
+            tracking: None,
         };
         let rails = mbs::load_rails(set)?;
         if rails.is_empty() {
@@ -233,6 +237,8 @@ fn summary_row(step: u32, distance: f64, m: &Metrics) -> StepSummary {
         seconds: 0.0,
         step_km: 0.0,
         limited_by_distance: false,
+        tracked_samples: 0,
+        untracked_samples: 0,
     }
 }
 
@@ -334,8 +340,13 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             wheelset: table.wheelset(),
             track: table.track(),
         };
+        // The step right after an MBS run re-detects its own profile's samples at their eta;
+        // later (simplified) steps track the flange contacts the samples had.
+        let track = opts.flange_tracking.unwrap_or(ctx.set.step.flange_tracking);
+        let tracking = (!run_mbs && track).then(wearstep::FlangeTracking::default);
         let step_params = WearStepParams {
             distance_limit: ctx.params.distance_limit.min(target - distance),
+            tracking,
             ..ctx.params
         };
         let report = wearstep::wear_step(
@@ -449,6 +460,8 @@ impl<'a> Recorder<'a> {
             seconds: started.elapsed().as_secs_f64(),
             step_km: report.distance * 1e-3,
             limited_by_distance: report.limited_by_distance,
+            tracked_samples: report.tracked,
+            untracked_samples: report.untracked,
             ..summary_row(step, distance, &m)
         });
         let comment = format!(
