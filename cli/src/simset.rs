@@ -71,6 +71,8 @@ pub struct SimSet {
     pub wear: WearSpec,
     /// Wear-step limits.
     pub step: StepLimits,
+    /// Wear limits that end a run.
+    pub limits: WearLimits,
     /// Smoothing of the wear distribution and of the profile.
     pub smoothing: Smoothing,
     /// Sample length \[m\] (`None`: one wheel revolution `2π r0`).
@@ -188,6 +190,43 @@ pub struct StepLimits {
     /// Flange-contact tracking in simplified steps (`flange_tracking`, default `true`;
     /// docs/wearstep.md "Flange-contact tracking").
     pub flange_tracking: bool,
+}
+
+/// Wear limits that end a run (`[limits]`): the wheel must be reprofiled (EN 15313 / UIC 510-2
+/// measures, reference.md §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WearLimits {
+    /// Smallest flange-flank measure qR \[m\] (default 6.5 mm, EBO §21; reference.md §7).
+    pub qr_min: f64,
+    /// Smallest flange thickness Sd \[m\] (default 22 mm \[UNVERIFIED\]).
+    pub sd_min: f64,
+    /// Largest flange height Sh \[m\] (default 36 mm \[UNVERIFIED\]).
+    pub sh_max: f64,
+    /// Whether reaching a limit ends the run (default `true`).
+    pub stop: bool,
+}
+
+impl Default for WearLimits {
+    fn default() -> Self {
+        Self {
+            qr_min: 6.5e-3,
+            sd_min: 22e-3,
+            sh_max: 36e-3,
+            stop: true,
+        }
+    }
+}
+
+impl WearLimits {
+    /// Every limit against the measures `(sd, sh, qr)` \[m\]: `(name, value mm, limit mm,
+    /// margin m)`, the margin > 0 when the limit is violated; in the order qR, Sd, Sh.
+    pub fn margins(&self, sd: f64, sh: f64, qr: f64) -> [(&'static str, f64, f64, f64); 3] {
+        [
+            ("qR", qr * 1e3, self.qr_min * 1e3, self.qr_min - qr),
+            ("Sd", sd * 1e3, self.sd_min * 1e3, self.sd_min - sd),
+            ("Sh", sh * 1e3, self.sh_max * 1e3, sh - self.sh_max),
+        ]
+    }
 }
 
 /// Smoothing cut-off wavelengths (`[smoothing]`, method.md §1.8) \[m\]; 0 = none.
@@ -398,6 +437,8 @@ struct RawSet {
     step: RawStep,
     #[serde(default)]
     smoothing: RawSmoothing,
+    #[serde(default)]
+    limits: RawLimits,
     sample_length: Option<f64>,
     target_distance_km: f64,
     #[serde(default)]
@@ -451,6 +492,15 @@ struct RawStep {
     max_depth_mm: Option<f64>,
     max_distance_km: Option<f64>,
     flange_tracking: Option<bool>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawLimits {
+    qr_min_mm: Option<f64>,
+    sd_min_mm: Option<f64>,
+    sh_max_mm: Option<f64>,
+    stop: Option<bool>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -778,6 +828,22 @@ fn parse(text: &str, name: &str, base: &Path, stem: &str) -> Result<SimSet> {
         )? * 1e3,
         flange_tracking: raw.step.flange_tracking.unwrap_or(true),
     };
+    let d = WearLimits::default();
+    let limits = WearLimits {
+        qr_min: positive(
+            raw.limits.qr_min_mm.unwrap_or(d.qr_min * 1e3),
+            "limits.qr_min_mm",
+        )? * 1e-3,
+        sd_min: positive(
+            raw.limits.sd_min_mm.unwrap_or(d.sd_min * 1e3),
+            "limits.sd_min_mm",
+        )? * 1e-3,
+        sh_max: positive(
+            raw.limits.sh_max_mm.unwrap_or(d.sh_max * 1e3),
+            "limits.sh_max_mm",
+        )? * 1e-3,
+        stop: raw.limits.stop.unwrap_or(d.stop),
+    };
     let smoothing = Smoothing {
         wear: non_negative(
             raw.smoothing.wear_mm.unwrap_or(DEFAULT_SMOOTH_WEAR * 1e3),
@@ -838,6 +904,7 @@ fn parse(text: &str, name: &str, base: &Path, stem: &str) -> Result<SimSet> {
         material,
         wear,
         step,
+        limits,
         smoothing,
         sample_length,
         target_distance,

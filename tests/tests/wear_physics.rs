@@ -195,3 +195,48 @@ fn sd_falls_monotonically_in_a_sharp_curve() {
     );
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A run stops at the first wear limit it crosses and reports the distance at which it was
+/// crossed, interpolated linearly between the two steps (`[limits]`).
+#[test]
+fn a_run_stops_at_the_wear_limit() {
+    let out = std::env::temp_dir().join(format!("wearcore-physics-{}-limit", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = RunOptions {
+        strategy: Strategy::First,
+        distance: None,
+        out: out.clone(),
+        progress: false,
+        max_steps: Some(8),
+        table: None,
+        flange_tracking: None,
+    };
+    // The new S1002 has Sd = 32.50 mm; a limit 0.02 mm below it is crossed within a few steps.
+    let limits = format!("{SHARP}\n[limits]\nsd_min_mm = 32.48\n");
+    let info = run(&set_file("limit", &limits), &opts).unwrap();
+    let rows = wearcore_cli::wearloop::output::read_summary(&out).unwrap();
+    let k = rows
+        .iter()
+        .position(|r| r.sd_mm < 32.48)
+        .expect("the limit is crossed within 8 steps");
+    assert_eq!(info.steps as usize, k, "the run ends at the crossing step");
+    assert_eq!(rows.len(), k + 1);
+    let why = info.stopped_by.as_deref().unwrap();
+    assert!(
+        why.starts_with("Sd ") && why.ends_with("< 32.48 mm"),
+        "{why}"
+    );
+    let (a, b) = (&rows[k - 1], &rows[k]);
+    let f = (32.48e-3 - a.sd_mm * 1e-3) / (b.sd_mm * 1e-3 - a.sd_mm * 1e-3);
+    let expected = a.distance_km + f * (b.distance_km - a.distance_km);
+    let at = info.limit_km.unwrap();
+    assert!(
+        (at - expected).abs() < 1e-6 * expected,
+        "{at} vs {expected}"
+    );
+    assert!(at > a.distance_km && at <= b.distance_km);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(json["stopped_by"], why);
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -83,6 +83,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
         flange_tracking: a.no_flange_tracking.then_some(false),
     };
     let info = run::run(&a.simset, &opts)?;
+    if let (Some(why), Some(at)) = (&info.stopped_by, info.limit_km) {
+        eprintln!("wear limit reached at {at:.0} km: {why} (the wheel must be reprofiled)");
+    }
     eprintln!(
         "{}: {} steps, {:.0} km, {} MBS runs, {:.1} s → {}",
         info.strategy,

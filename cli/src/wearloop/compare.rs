@@ -61,6 +61,8 @@ pub struct Comparison {
     pub seconds: [f64; 2],
     /// seconds_A / seconds_B.
     pub runtime_ratio: f64,
+    /// Distance at which A and B reached their first wear limit \[km\] (`null` if not).
+    pub limit_km: [Option<f64>; 2],
     /// Compared distances (B's steps within A's range).
     pub matches: Vec<Match>,
 }
@@ -203,6 +205,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
         } else {
             f64::INFINITY
         },
+        limit_km: [ia.limit_km, ib.limit_km],
         matches,
     })
 }
@@ -221,6 +224,12 @@ pub fn text(c: &Comparison) -> String {
         c.seconds[1],
         c.runtime_ratio
     );
+    let limit = |v: Option<f64>| v.map_or("not reached".to_string(), |km| format!("{km:.0} km"));
+    t.push_str(&format!(
+        "wear limit: A {}, B {}\n",
+        limit(c.limit_km[0]),
+        limit(c.limit_km[1])
+    ));
     t.push_str(
         "step_b,distance_km,max_mm,rms_mm,tread_max_mm,tread_rms_mm,flange_max_mm,flange_rms_mm,sd_diff_mm,qr_diff_mm,conicity_diff\n",
     );

@@ -71,6 +71,14 @@ pub struct RunInfo {
     pub seconds: f64,
     /// Running distance reached \[km\].
     pub distance_km: f64,
+    /// Why the run ended before its target: `"qR 6.41 mm < 6.5 mm"`, … (`[limits]`); `None`
+    /// if it reached the target distance or `--max-steps`.
+    #[serde(default)]
+    pub stopped_by: Option<String>,
+    /// Running distance at which the first wear limit was reached \[km\], interpolated
+    /// linearly between the last step within it and the first beyond it.
+    #[serde(default)]
+    pub limit_km: Option<f64>,
 }
 
 /// Path of the profile of `step` (`ext` = `txt` or `prw`).

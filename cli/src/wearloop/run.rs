@@ -34,7 +34,7 @@ use crate::mbs::{self, Rail};
 use crate::setup::{self, CliProfile, CliRail, CAPACITY, GAUGE_DEPTH};
 use crate::sim::track::TrackLayout;
 use crate::sim::vehicle::{SampleRecord, VehicleParams};
-use crate::simset::{Case, SimSet};
+use crate::simset::{Case, SimSet, WearLimits};
 
 /// Bins of the wear grid: −70 mm (the flange back) … +60.1 mm every 0.1 mm.
 pub const WEAR_BINS: usize = 1301;
@@ -297,6 +297,8 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let bar = progress_bar(opts.progress, target)?;
     let wheel_map = [0usize; WHEELS];
     let mut rails_cache: Option<Vec<CliRail>> = None;
+    let mut limit_km: Option<f64> = None;
+    let mut stopped_by: Option<String> = None;
 
     while distance < target * (1.0 - 1e-12) {
         if opts.max_steps.is_some_and(|n| step >= n) {
@@ -358,8 +360,20 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             &mut work,
         )
         .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
+        let before = (distance, current.sd, current.sh, current.qr);
         distance += report.distance;
         current = rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
+        let crossed = limit_km
+            .is_none()
+            .then(|| limit_reached(&set.limits, before, &current, distance))
+            .flatten();
+        if let Some((why, at)) = crossed {
+            limit_km = Some(at * 1e-3);
+            if set.limits.stop {
+                stopped_by = Some(why);
+                break;
+            }
+        }
         since.steps += 1;
         since.max_depth = rec
             .accumulated
@@ -380,9 +394,34 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         mbs_runs,
         seconds: started.elapsed().as_secs_f64(),
         distance_km: distance * 1e-3,
+        stopped_by,
+        limit_km,
     };
     rec.finish(&info)?;
     Ok(info)
+}
+
+/// The first wear limit the step from `before = (distance, sd, sh, qr)` to `now` crossed (only
+/// the first crossing of a run counts: a profile already beyond a limit is not reported again),
+/// with the distance at which it was crossed (linear in distance between the two steps).
+fn limit_reached(
+    limits: &WearLimits,
+    before: (f64, f64, f64, f64),
+    now: &Metrics,
+    distance: f64,
+) -> Option<(String, f64)> {
+    let (d0, sd0, sh0, qr0) = before;
+    let was = limits.margins(sd0, sh0, qr0);
+    let is = limits.margins(now.sd, now.sh, now.qr);
+    for ((name, value, limit, m1), (_, _, _, m0)) in is.into_iter().zip(was) {
+        if m1 > 0.0 && m0 <= 0.0 {
+            let cmp = if name == "Sh" { ">" } else { "<" };
+            let f = if m1 - m0 > 0.0 { -m0 / (m1 - m0) } else { 1.0 };
+            let at = d0 + f.clamp(0.0, 1.0) * (distance - d0);
+            return Some((format!("{name} {value:.2} mm {cmp} {limit} mm"), at));
+        }
+    }
+    None
 }
 
 /// Everything `run` writes per step (module docs): the summary rows, profiles, wear files, plots.

@@ -227,6 +227,8 @@ pub fn run_usage(
         mbs_runs: u32::from(table_path.is_none()),
         seconds: started.elapsed().as_secs_f64(),
         distance_km: worn * 1e-3,
+        stopped_by: None,
+        limit_km: None,
     };
     rec.finish(&info)?;
     Ok(UsageRun {
