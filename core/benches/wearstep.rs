@@ -6,6 +6,10 @@
 //! `ξ = η = 1e-3, φ = 0.3 /m`; flange `η = 1e-2, φ = 2 /m`) and lateral displacements that grow
 //! with the curvature (leading wheelsets toward the flange). Issue target: ≤ 50 ms on one core.
 //!
+//! The second benchmark applies the same samples to the profile translated 0.3 mm toward the
+//! gauge side (a uniformly "worn" flange the samples no longer touch at their eta) with
+//! flange-contact tracking: the cost of tracking when every flange sample has to be shifted.
+//!
 //! Run: `cargo bench -p wearcore --bench wearstep`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -15,7 +19,7 @@ use wearcore::mbs::{ContactRecord, CurveInfo, SliceSamples, TypeCurveKey, WheelR
 use wearcore::profile::{Profile, ProfileKind};
 use wearcore::standard::{self, Inclination};
 use wearcore::wear::Lubrication;
-use wearcore::wearstep::{wear_step, Rig, WearStepParams, WearWork};
+use wearcore::wearstep::{wear_step, FlangeTracking, Rig, WearStepParams, WearWork};
 use wearcore::wheelset::{TrackGeometry, WheelsetGeometry};
 
 type P = Profile<4096>;
@@ -25,6 +29,7 @@ const SAMPLES: usize = 35;
 fn bench(c: &mut Criterion) {
     let mut buf = vec![(0.0, 0.0); 8192];
     let n = standard::s1002_blended_points(0.05e-3, &mut buf).expect("s1002");
+    let mut wheel_pts = buf[..n].to_vec();
     let raw = P::from_points(ProfileKind::Wheel, &buf[..n]).expect("wheel");
     let wheel = Box::new(raw.resampled(0.05e-3).expect("resample"));
     let n = standard::uic60_points(Inclination::None, 0.1e-3, &mut buf).expect("uic60");
@@ -140,6 +145,37 @@ fn bench(c: &mut Criterion) {
                 &curves,
                 &rig,
                 &params,
+                &mut work,
+            )
+            .map(|r| r.distance)
+        })
+    });
+    for q in wheel_pts.iter_mut() {
+        q.0 -= 0.3e-3;
+    }
+    let shifted = P::from_points(ProfileKind::Wheel, &wheel_pts).expect("wheel");
+    let shifted = Box::new(shifted.resampled(0.05e-3).expect("resample"));
+    let tracked = WearStepParams {
+        tracking: Some(FlangeTracking::default()),
+        ..params
+    };
+    profiles[0] = (*shifted).clone();
+    let rep = wear_step(&mut profiles, &map, &curves, &rig, &tracked, &mut work).expect("step");
+    eprintln!(
+        "tracked step: {} of {} wheelset samples shifted, {} untracked",
+        rep.tracked,
+        curves.len() * SAMPLES * 4,
+        rep.untracked
+    );
+    c.bench_function("wear_step_tracked_flange_0.3mm_off", |b| {
+        b.iter(|| {
+            profiles[0] = (*shifted).clone();
+            wear_step(
+                &mut profiles,
+                black_box(&map),
+                &curves,
+                &rig,
+                &tracked,
                 &mut work,
             )
             .map(|r| r.distance)
