@@ -280,6 +280,88 @@ impl<const NY: usize> Scratch<NY> {
     }
 }
 
+/// The normalised grid of [`Fastsim::new`] and [`FastsimStrips::init`]: strip centres `Y_j`,
+/// `h_j`, cell positions `s_i`, step midpoints and lengths, `√(1 − s_i²)`, `1 − s_i²`; returns
+/// the discrete integrals of the elliptic and parabolic fields (one function, so both types use
+/// bit-identical tables).
+#[allow(clippy::too_many_arguments)]
+fn grid_tables<const NX: usize, const NY: usize>(
+    ys: &mut [f64; NY],
+    hs: &mut [f64; NY],
+    ss: &mut [f64; NX],
+    smid: &mut [f64; NX],
+    steps: &mut [f64; NX],
+    q_ell: &mut [f64; NX],
+    q_par: &mut [f64; NX],
+) -> (f64, f64) {
+    let dyn_ = 2.0 / NY as f64;
+    for (j, (y, h)) in ys.iter_mut().zip(hs.iter_mut()).enumerate() {
+        *y = -1.0 + (j as f64 + 0.5) * dyn_;
+        *h = math::sqrt(1.0 - *y * *y);
+    }
+    let cell = 2.0 / NX as f64;
+    for (i, (((s, sm), st), (qe, qp))) in ss
+        .iter_mut()
+        .zip(smid.iter_mut())
+        .zip(steps.iter_mut())
+        .zip(q_ell.iter_mut().zip(q_par.iter_mut()))
+        .enumerate()
+    {
+        let si = 1.0 - (i as f64 + 0.5) * cell;
+        let stp = if i == 0 { 0.5 } else { 1.0 };
+        *s = si;
+        *st = stp;
+        *sm = si + 0.5 * stp * cell;
+        let u = (1.0 - si * si).max(0.0);
+        *qp = u;
+        *qe = math::sqrt(u);
+    }
+    let sq_e: f64 = q_ell.iter().sum::<f64>() * cell;
+    let sq_p: f64 = q_par.iter().sum::<f64>() * cell;
+    let mut ie = 0.0;
+    let mut ip = 0.0;
+    for h in hs.iter() {
+        ie += h * h * sq_e * dyn_;
+        ip += h * h * h * sq_p * dyn_;
+    }
+    (ie, ip)
+}
+
+/// Check the input of a solve (shared by [`Fastsim::solve`] and [`FastsimStrips::solve`]).
+fn check_input(input: &FastsimInput, material: &Material) -> Result<(), FastsimError> {
+    let FastsimInput {
+        a,
+        b,
+        normal_force: n,
+        xi,
+        eta,
+        phi,
+        mu,
+        speed,
+        ..
+    } = *input;
+    let all = [a, b, n, xi, eta, phi, mu, speed];
+    if all.iter().any(|v| !v.is_finite()) {
+        return Err(FastsimError::NonFinite);
+    }
+    if n < 0.0 {
+        return Err(FastsimError::NegativeForce);
+    }
+    if mu < 0.0 {
+        return Err(FastsimError::NegativeFriction);
+    }
+    if speed < 0.0 {
+        return Err(FastsimError::NegativeSpeed);
+    }
+    if a < 0.0 || b < 0.0 || (n > 0.0 && (a == 0.0 || b == 0.0)) {
+        return Err(FastsimError::NonPositiveAxis);
+    }
+    if !material.is_valid() {
+        return Err(FastsimError::InvalidMaterial);
+    }
+    Ok(())
+}
+
 /// FASTSIM grid and workspace: `NX` cells per strip, `NY` strips. See the module docs.
 ///
 /// About `3·NX·NY·8` bytes; create once (e.g. in a `static` or a `Box` in std code) and reuse.
@@ -346,36 +428,15 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
             speed: 0.0,
             solved: false,
         };
-        let dyn_ = 2.0 / NY as f64;
-        for (j, (y, h)) in f.ys.iter_mut().zip(f.hs.iter_mut()).enumerate() {
-            *y = -1.0 + (j as f64 + 0.5) * dyn_;
-            *h = math::sqrt(1.0 - *y * *y);
-        }
-        let cell = 2.0 / NX as f64;
-        for (i, (((s, sm), st), (qe, qp))) in
-            f.ss.iter_mut()
-                .zip(f.smid.iter_mut())
-                .zip(f.step.iter_mut())
-                .zip(f.q_ell.iter_mut().zip(f.q_par.iter_mut()))
-                .enumerate()
-        {
-            let si = 1.0 - (i as f64 + 0.5) * cell;
-            let stp = if i == 0 { 0.5 } else { 1.0 };
-            *s = si;
-            *st = stp;
-            *sm = si + 0.5 * stp * cell;
-            let u = (1.0 - si * si).max(0.0);
-            *qp = u;
-            *qe = math::sqrt(u);
-        }
-        let sq_e: f64 = f.q_ell.iter().sum::<f64>() * cell;
-        let sq_p: f64 = f.q_par.iter().sum::<f64>() * cell;
-        let mut ie = 0.0;
-        let mut ip = 0.0;
-        for h in f.hs.iter() {
-            ie += h * h * sq_e * dyn_;
-            ip += h * h * h * sq_p * dyn_;
-        }
+        let (ie, ip) = grid_tables(
+            &mut f.ys,
+            &mut f.hs,
+            &mut f.ss,
+            &mut f.smid,
+            &mut f.step,
+            &mut f.q_ell,
+            &mut f.q_par,
+        );
         f.int_ell = ie;
         f.int_par = ip;
         Ok(f)
@@ -402,25 +463,7 @@ impl<const NX: usize, const NY: usize> Fastsim<NX, NY> {
             bound,
         } = *input;
         self.solved = false;
-        let all = [a, b, n, xi, eta, phi, mu, speed];
-        if all.iter().any(|v| !v.is_finite()) {
-            return Err(FastsimError::NonFinite);
-        }
-        if n < 0.0 {
-            return Err(FastsimError::NegativeForce);
-        }
-        if mu < 0.0 {
-            return Err(FastsimError::NegativeFriction);
-        }
-        if speed < 0.0 {
-            return Err(FastsimError::NegativeSpeed);
-        }
-        if a < 0.0 || b < 0.0 || (n > 0.0 && (a == 0.0 || b == 0.0)) {
-            return Err(FastsimError::NonPositiveAxis);
-        }
-        if !material.is_valid() {
-            return Err(FastsimError::InvalidMaterial);
-        }
+        check_input(input, material)?;
         if n == 0.0 {
             self.clear_field(a, b, speed);
             return Ok(FastsimResult::ZERO);
@@ -658,6 +701,243 @@ pub(crate) struct WearView<'a, const NX: usize, const NY: usize> {
     pub(crate) p_scale: f64,
     pub(crate) speed: f64,
     pub(crate) dy: f64,
+}
+
+/// Streaming FASTSIM for wear: the same marching as [`Fastsim::solve`] (bit for bit: the same
+/// operations in the same order), but no `NX × NY` field is stored. Every slipping element
+/// hands its pressure and slip velocity to a caller's kernel as soon as it is marched, and only
+/// the per-strip sums `Σ_i k p_i |w_i|` are kept: `O(NX + NY)` memory (≈ 6 KB at 50 × 50
+/// instead of ≈ 62 KB). Strips are independent recurrences in FASTSIM, and the wear of a strip
+/// needs only the slip and the pressure of its own elements (method.md §1.3), so nothing is
+/// lost for wear; forces and per-element queries are not available (use [`Fastsim`]).
+/// [`crate::wear::streamed_patch_wear`] is the Archard/Jendel kernel on it.
+#[derive(Debug, Clone)]
+pub struct FastsimStrips<const NX: usize, const NY: usize> {
+    ys: [f64; NY],
+    hs: [f64; NY],
+    ss: [f64; NX],
+    smid: [f64; NX],
+    step: [f64; NX],
+    q_ell: [f64; NX],
+    q_par: [f64; NX],
+    int_ell: f64,
+    int_par: f64,
+    rx: [f64; NY],
+    gf: [f64; NY],
+    half: [f64; NY],
+    dx: [f64; NY],
+    wx: [f64; NY],
+    cx: [f64; NY],
+    cy: [f64; NY],
+    /// Σ_i k p_i |w_i| per strip of the last solve.
+    acc: [f64; NY],
+    b: f64,
+    ready: bool,
+    solved: bool,
+}
+
+impl<const NX: usize, const NY: usize> Default for FastsimStrips<NX, NY> {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
+impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
+    /// An all-zero workspace that refuses to solve until [`Self::init`] (a `const` initialiser,
+    /// e.g. for a `static`: no temporary on the stack).
+    pub const fn empty() -> Self {
+        Self {
+            ys: [0.0; NY],
+            hs: [0.0; NY],
+            ss: [0.0; NX],
+            smid: [0.0; NX],
+            step: [0.0; NX],
+            q_ell: [0.0; NX],
+            q_par: [0.0; NX],
+            int_ell: 0.0,
+            int_par: 0.0,
+            rx: [0.0; NY],
+            gf: [0.0; NY],
+            half: [0.0; NY],
+            dx: [0.0; NY],
+            wx: [0.0; NY],
+            cx: [0.0; NY],
+            cy: [0.0; NY],
+            acc: [0.0; NY],
+            b: 0.0,
+            ready: false,
+            solved: false,
+        }
+    }
+
+    /// Precompute the normalised grid in place (as [`Fastsim::new`]). Fails for an empty grid.
+    pub fn init(&mut self) -> Result<(), FastsimError> {
+        self.ready = false;
+        self.solved = false;
+        if NX == 0 || NY == 0 {
+            return Err(FastsimError::EmptyGrid);
+        }
+        let (ie, ip) = grid_tables(
+            &mut self.ys,
+            &mut self.hs,
+            &mut self.ss,
+            &mut self.smid,
+            &mut self.step,
+            &mut self.q_ell,
+            &mut self.q_par,
+        );
+        self.int_ell = ie;
+        self.int_par = ip;
+        self.ready = true;
+        Ok(())
+    }
+
+    /// New initialised workspace (by value; see [`Self::empty`] + [`Self::init`] to avoid the
+    /// temporary).
+    pub fn new() -> Result<Self, FastsimError> {
+        let mut f = Self::empty();
+        f.init()?;
+        Ok(f)
+    }
+
+    /// March one tangential problem (as [`Fastsim::solve`]) and sum, per strip,
+    /// `k(p, V|w|) · p · |w|` over its slipping elements with `|w| > 0`, where `p` is the
+    /// elliptic (Hertz) element pressure \[Pa\] and `V|w|` the slip velocity \[m/s\], in the
+    /// order of the elements from the leading edge (the order of the wear kernel on a stored
+    /// field). `N = 0` gives all-zero sums.
+    pub fn solve(
+        &mut self,
+        input: &FastsimInput,
+        material: &Material,
+        mut k: impl FnMut(f64, f64) -> f64,
+    ) -> Result<(), FastsimError> {
+        let FastsimInput {
+            a,
+            b,
+            normal_force: n,
+            xi,
+            eta,
+            phi,
+            mu,
+            speed,
+            bound,
+        } = *input;
+        self.solved = false;
+        if !self.ready {
+            return Err(FastsimError::EmptyGrid);
+        }
+        check_input(input, material)?;
+        let cell = 2.0 / NX as f64;
+        self.acc = [0.0; NY];
+        self.b = b;
+        if n == 0.0 {
+            for (dx, &h) in self.dx.iter_mut().zip(self.hs.iter()) {
+                *dx = a * h * cell;
+            }
+            self.solved = true;
+            return Ok(());
+        }
+        let (flex, _) = flexibilities(a, b, material)?;
+        let [l1, l2, l3] = flex;
+        let bound_scale = match bound {
+            Bound::Elliptic => n / (a * b * self.int_ell),
+            Bound::Parabolic => n / (a * b * self.int_par),
+        };
+        let p_scale = n / (a * b * self.int_ell);
+        for (j, (&yn, &h)) in self.ys.iter().zip(self.hs.iter()).enumerate() {
+            let y = b * yn;
+            let dx = a * h * cell;
+            let gfac = mu
+                * bound_scale
+                * match bound {
+                    Bound::Elliptic => h,
+                    Bound::Parabolic => h * h,
+                };
+            if let (Some(rx), Some(gf), Some(hf), Some(d), Some(wx)) = (
+                self.rx.get_mut(j),
+                self.gf.get_mut(j),
+                self.half.get_mut(j),
+                self.dx.get_mut(j),
+                self.wx.get_mut(j),
+            ) {
+                *rx = (xi / l1 - phi * y / l3) * dx;
+                *gf = gfac;
+                *hf = a * h;
+                *d = dx;
+                *wx = xi - phi * y;
+            }
+        }
+        self.cx = [0.0; NY];
+        self.cy = [0.0; NY];
+        let q = match bound {
+            Bound::Elliptic => &self.q_ell,
+            Bound::Parabolic => &self.q_par,
+        };
+        let eta_l2 = eta / l2;
+        let phi_l3 = phi / l3;
+        for i in 0..NX {
+            let (Some(&si), Some(&smid), Some(&stp), Some(&qi), Some(&qe)) = (
+                self.ss.get(i),
+                self.smid.get(i),
+                self.step.get(i),
+                q.get(i),
+                self.q_ell.get(i),
+            ) else {
+                break;
+            };
+            // `j < NY` on `[_; NY]` arrays: bounds proven by the loop range.
+            for j in 0..NY {
+                let half = self.half[j];
+                let ds = stp * self.dx[j];
+                let txn = self.cx[j] - self.rx[j] * stp;
+                let tyn = self.cy[j] - (eta_l2 + phi_l3 * half * smid) * ds;
+                let g = self.gf[j] * qi;
+                let r2 = txn * txn + tyn * tyn;
+                let (tx, ty) = if r2 > g * g {
+                    let f = g / math::sqrt(r2);
+                    let wx = self.wx[j];
+                    let wy = eta + phi * half * si;
+                    let w2 = wx * wx + wy * wy;
+                    if w2 > 0.0 {
+                        let w = math::sqrt(w2);
+                        let p = p_scale * self.hs[j] * qe;
+                        let kk = k(p, speed * w);
+                        self.acc[j] += kk * p * w;
+                    }
+                    (txn * f, tyn * f)
+                } else {
+                    (txn, tyn)
+                };
+                self.cx[j] = tx;
+                self.cy[j] = ty;
+            }
+        }
+        self.solved = true;
+        Ok(())
+    }
+
+    /// `true` after a successful [`Self::solve`].
+    pub fn is_solved(&self) -> bool {
+        self.solved
+    }
+
+    /// Lateral element width `2b/NY` of the last solution \[m\].
+    pub fn strip_width(&self) -> f64 {
+        2.0 * self.b / NY as f64
+    }
+
+    /// Strip `j` of the last solution: centre `y` \[m\], cell length `Δx_j` \[m\] and the sum of
+    /// the kernel (see [`Self::solve`]); `None` out of range or before a solve.
+    pub fn strip(&self, j: usize) -> Option<(f64, f64, f64)> {
+        if !self.solved {
+            return None;
+        }
+        Some((
+            self.b * *self.ys.get(j)?,
+            *self.dx.get(j)?,
+            *self.acc.get(j)?,
+        ))
+    }
 }
 
 #[cfg(test)]

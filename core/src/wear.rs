@@ -47,7 +47,8 @@
 //! rounding). The depth of a bin is its volume over the ring area `2π r · dy / cos γ` (the
 //! surface width of a bin of projected width `dy` at slope `γ`), with the contact's `r` and `γ`.
 
-use crate::fastsim::Fastsim;
+use crate::fastsim::{Fastsim, FastsimError, FastsimInput, FastsimStrips};
+use crate::hertz::Material;
 use crate::math;
 
 /// Default wheel-steel hardness \[Pa\] (≈ 255 HB, ER7 rim) — \[UNVERIFIED\], see module docs.
@@ -274,6 +275,66 @@ pub fn patch_wear<const NX: usize, const NY: usize>(
     Ok(vol)
 }
 
+/// Error of [`streamed_patch_wear`]: the FASTSIM solve or the wear model failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PatchWearError {
+    /// The tangential problem was refused.
+    Fastsim(FastsimError),
+    /// The wear model was refused.
+    Wear(WearError),
+}
+
+impl core::fmt::Display for PatchWearError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            PatchWearError::Fastsim(e) => write!(f, "patch wear: {e}"),
+            PatchWearError::Wear(e) => write!(f, "patch wear: {e}"),
+        }
+    }
+}
+
+/// Solve FASTSIM with `input` on the streaming workspace `fastsim` and evaluate Archard/Jendel
+/// wear into `out` without storing the element field: the same result, bit for bit, as
+/// [`Fastsim::solve`] followed by [`patch_wear`] (the same operations in the same order), in
+/// `O(NX + NY)` memory. Returns the worn volume per metre of running distance [m³/m]. The
+/// FASTSIM input is checked first ([`PatchWearError::Fastsim`]), then the model
+/// ([`PatchWearError::Wear`]), as the two-call sequence reports them.
+pub fn streamed_patch_wear<const NX: usize, const NY: usize>(
+    fastsim: &mut FastsimStrips<NX, NY>,
+    input: &FastsimInput,
+    material: &Material,
+    model: &WearModel,
+    out: &mut StripWear<NY>,
+) -> Result<f64, PatchWearError> {
+    let h = model.hardness;
+    let map = &model.map;
+    fastsim
+        .solve(input, material, |p, v| map.coefficient(p, v, h))
+        .map_err(PatchWearError::Fastsim)?;
+    map.validate().map_err(PatchWearError::Wear)?;
+    if !(h.is_finite() && h > 0.0) {
+        return Err(PatchWearError::Wear(WearError::InvalidHardness));
+    }
+    let dy = fastsim.strip_width();
+    let mut vol = 0.0;
+    for (j, (d, y)) in out
+        .depth_per_passage
+        .iter_mut()
+        .zip(out.y.iter_mut())
+        .enumerate()
+    {
+        let (yc, dx, a) = fastsim
+            .strip(j)
+            .ok_or(PatchWearError::Wear(WearError::NotSolved))?;
+        *d = a * dx / h;
+        *y = yc;
+        vol += *d * dy;
+    }
+    out.width = dy;
+    out.volume_per_distance = vol;
+    Ok(vol)
+}
+
 /// Orientation of the patch `y` axis relative to the profile's lateral axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PatchLateral {
@@ -310,6 +371,30 @@ pub struct WearDistribution<const M: usize> {
 }
 
 impl<const M: usize> WearDistribution<M> {
+    /// An empty distribution without a grid (`const`, e.g. inside a `static` workspace); give
+    /// it its grid with [`Self::init`] before use.
+    pub const fn empty() -> Self {
+        WearDistribution {
+            y0: 0.0,
+            dy: 0.0,
+            depth: [0.0; M],
+            volume: [0.0; M],
+            volume_outside: 0.0,
+            distance: 0.0,
+        }
+    }
+
+    /// In place: empty and on the grid `y0 + k·dy` (as [`Self::new`], without a temporary).
+    pub fn init(&mut self, y0: f64, dy: f64) -> Result<(), WearError> {
+        if M == 0 || !(y0.is_finite() && dy.is_finite() && dy > 0.0) {
+            return Err(WearError::InvalidGrid);
+        }
+        self.y0 = y0;
+        self.dy = dy;
+        self.clear();
+        Ok(())
+    }
+
     /// Empty distribution on the grid `y0 + k·dy`, `k = 0..M`.
     pub fn new(y0: f64, dy: f64) -> Result<Self, WearError> {
         if M == 0 || !(y0.is_finite() && dy.is_finite() && dy > 0.0) {
