@@ -150,25 +150,80 @@ impl<const N: usize> MountedRail<N> {
         inclination: f64,
         gauge_depth: f64,
     ) -> Result<Self, ContactError> {
+        let mut m = Self::empty();
+        m.init(rail, inclination, gauge_depth)?;
+        Ok(m)
+    }
+
+    /// A rail that is not mounted (`const`: a placeholder for a `static` workspace; mount it in
+    /// place with [`MountedRail::init`] or [`MountedRail::init_from_points`]).
+    pub const fn empty() -> Self {
+        Self {
+            profile: Profile::empty(crate::profile::ProfileKind::Rail),
+            scan_z: [0.0; N],
+            scan_inv_h: 0.0,
+            z_top: 0.0,
+            y_top: 0.0,
+            y_gauge: 0.0,
+        }
+    }
+
+    /// In place: mount `rail` as [`MountedRail::new`] does (bit-identical), without the
+    /// by-value temporaries. On error the rail is left unusable (empty profile).
+    pub fn init(
+        &mut self,
+        rail: &Profile<N>,
+        inclination: f64,
+        gauge_depth: f64,
+    ) -> Result<(), ContactError> {
         if !(inclination.is_finite() && gauge_depth.is_finite() && gauge_depth > 0.0) {
             return Err(ContactError::InvalidParameter);
         }
-        let profile = if inclination == 0.0 {
-            rail.clone()
+        if inclination == 0.0 {
+            self.profile.copy_from(rail);
         } else {
-            rail.rotated(inclination, 0.0, 0.0)?
-        };
+            self.profile.fill_rotated(rail, inclination, 0.0, 0.0)?;
+        }
+        self.finish_mount(gauge_depth)
+    }
+
+    /// In place: mount the rail given by its points as loaded (e.g. straight from a look-up
+    /// table in flash, [`crate::lut::Table::rail_points`]); the same as
+    /// [`Profile::from_points`] + [`MountedRail::new`], bit for bit, with no profile temporary.
+    pub fn init_from_points<I>(
+        &mut self,
+        points: I,
+        inclination: f64,
+        gauge_depth: f64,
+    ) -> Result<(), ContactError>
+    where
+        I: IntoIterator<Item = (f64, f64)>,
+        I::IntoIter: ExactSizeIterator,
+    {
+        if !(inclination.is_finite() && gauge_depth.is_finite() && gauge_depth > 0.0) {
+            return Err(ContactError::InvalidParameter);
+        }
+        self.profile
+            .fill_from_points(crate::profile::ProfileKind::Rail, points)?;
+        if inclination != 0.0 {
+            self.profile.rotate(inclination, 0.0, 0.0)?;
+        }
+        self.finish_mount(gauge_depth)
+    }
+
+    /// Top of rail, gauge point and the scan table of the (already inclined) profile.
+    fn finish_mount(&mut self, gauge_depth: f64) -> Result<(), ContactError> {
+        let profile = &self.profile;
         let (i_top, _) = profile.highest_knot();
-        let (y_top, z_top) = refine_extremum(&profile, i_top, true);
+        let (y_top, z_top) = refine_extremum(profile, i_top, true);
         let y_gauge = profile
             .crossing(z_top - gauge_depth, y_top, profile.y_min())
             .ok_or(ContactError::NoGaugePoint)?;
-        let mut scan_z = [0.0; N];
         let (y0, y1) = (profile.y_min(), profile.y_max());
         let m = N.max(2);
         let h = (y1 - y0) / (m - 1) as f64;
         let mut cursor = 0usize;
-        for (k, z) in scan_z.iter_mut().enumerate() {
+        for (k, z) in self.scan_z.iter_mut().enumerate() {
             let t = if k + 1 == m { y1 } else { y0 + h * k as f64 };
             let ys = profile.y();
             while cursor + 2 < ys.len() && ys[cursor + 1] <= t {
@@ -176,15 +231,11 @@ impl<const N: usize> MountedRail<N> {
             }
             *z = profile.value_on(cursor, t).unwrap_or(f64::NEG_INFINITY);
         }
-        let scan_inv_h = if h > 0.0 { 1.0 / h } else { 0.0 };
-        Ok(Self {
-            profile,
-            scan_z,
-            scan_inv_h,
-            z_top,
-            y_top,
-            y_gauge,
-        })
+        self.scan_inv_h = if h > 0.0 { 1.0 / h } else { 0.0 };
+        self.z_top = z_top;
+        self.y_top = y_top;
+        self.y_gauge = y_gauge;
+        Ok(())
     }
 
     /// The mounted (inclined) profile.

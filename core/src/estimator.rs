@@ -88,7 +88,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::conicity::{self, ConicityError, DeltaR};
-use crate::contact::{ContactError, ContactGeometry, ContactWork, DetectionParams, MountedRail};
+use crate::contact::{ContactError, ContactGeometry, DetectionParams, MountedRail};
 use crate::geometry::{self, LateralGrid};
 use crate::lut::{LutError, Table};
 use crate::math;
@@ -459,55 +459,112 @@ pub enum Event {
     Rejected(RecordError),
 }
 
-/// Caller-provided scratch of the estimator: the wear-step workspace, the mounted rails of the
-/// table and a contact workspace for the conicity. Holds no state that must be saved.
+/// Caller-provided scratch of the estimator: the wear-step workspace (for one profile) and the
+/// one mounted rail. Holds no state that must be saved.
+///
+/// `N` is the profile capacity (wheel and rails), `M` the number of wear bins, `C` and `F` the
+/// coarse and fine capacities of the contact workspace ([`crate::contact::ContactWork`]; the host defaults
+/// 1024 × 1024; an onboard unit sizes them to its profile, e.g. `C = 160`, `F = 96` for a
+/// 1 mm wheel). The contact workspace of the wear step is also lent to [`Estimator::conicity`].
+/// The table's rails are mounted **lazily, one at a time**, straight from the table's points
+/// (in flash): before each type curve the rail of that curve is mounted in place if it is not
+/// the mounted one, so the work holds one [`MountedRail`] instead of one per table rail (the
+/// same rails, so bit-identical results; the remount costs ≈ 1e-4 of a wear step).
 #[derive(Clone)]
-pub struct EstimatorWork<const N: usize, const M: usize> {
-    wear: WearWork<N, M>,
-    rails: heapless::Vec<MountedRail<N>, MAX_RAILS>,
-    /// `(payload CRC, header CRC, length)` of the table the rails were mounted from.
-    mounted: Option<(u32, u32, usize)>,
-    contact: ContactWork<1024, 1024>,
+pub struct EstimatorWork<
+    const N: usize,
+    const M: usize,
+    const C: usize = 1024,
+    const F: usize = 1024,
+> {
+    wear: WearWork<N, M, 1, C, F>,
+    rail: MountedRail<N>,
+    /// `(payload CRC, header CRC, length, rail index)` of the mounted rail.
+    mounted: Option<(u32, u32, usize, usize)>,
 }
 
-impl<const N: usize, const M: usize> EstimatorWork<N, M> {
-    /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (see [`WearWork::new`]; the CLI
-    /// uses `y0 = −0.070`, `dy = 0.1 mm`, `M = 1301`).
-    pub fn new(y0: f64, dy: f64) -> Result<Self, EstimatorError> {
-        Ok(Self {
-            wear: WearWork::new(y0, dy).map_err(EstimatorError::Step)?,
-            rails: heapless::Vec::new(),
+impl<const N: usize, const M: usize, const C: usize, const F: usize> EstimatorWork<N, M, C, F> {
+    /// An all-zero workspace without a grid (`const`: a `static` gets it without a temporary on
+    /// the stack, e.g. in firmware). [`Self::init`] it before use.
+    pub const fn empty() -> Self {
+        Self {
+            wear: WearWork::empty(),
+            rail: MountedRail::empty(),
             mounted: None,
-            contact: ContactWork::new(),
-        })
+        }
+    }
+
+    /// In place: the wear grid `y0 + k·dy`, `k = 0..M` (see [`WearWork::new`]; the CLI uses
+    /// `y0 = −0.070`, `dy = 0.1 mm`, `M = 1301`); forgets the mounted rail.
+    pub fn init(&mut self, y0: f64, dy: f64) -> Result<(), EstimatorError> {
+        self.mounted = None;
+        self.wear.init(y0, dy).map_err(EstimatorError::Step)
+    }
+
+    /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (by value: box it on the host, or
+    /// use [`Self::empty`] + [`Self::init`]).
+    pub fn new(y0: f64, dy: f64) -> Result<Self, EstimatorError> {
+        let mut w = Self::empty();
+        w.init(y0, dy)?;
+        Ok(w)
     }
 
     /// The wear-step workspace (e.g. [`WearWork::distribution`] of the last step).
-    pub fn wear(&self) -> &WearWork<N, M> {
+    pub fn wear(&self) -> &WearWork<N, M, 1, C, F> {
         &self.wear
     }
 
-    /// Mount the table's rails (once per table).
-    fn mount(&mut self, table: &Table<'_>) -> Result<(), EstimatorError> {
-        let key = (table.payload_crc(), table.header_crc(), table.len());
+    /// Mount rail `i` of `table` in place unless it is the mounted one.
+    fn mount(&mut self, table: &Table<'_>, i: usize) -> Result<(), EstimatorError> {
+        let key = (table.payload_crc(), table.header_crc(), table.len(), i);
         if self.mounted == Some(key) {
             return Ok(());
         }
         self.mounted = None;
-        self.rails.clear();
-        let tr = table.track();
-        for i in 0..table.rails() {
-            let p: Profile<N> = table.rail(i).map_err(EstimatorError::Table)?;
-            let m = MountedRail::new(&p, tr.rail_inclination, tr.gauge_depth)
-                .map_err(EstimatorError::Contact)?;
-            self.rails
-                .push(m)
-                .map_err(|_| EstimatorError::TooManyRails {
-                    rails: table.rails(),
-                })?;
+        let points = table
+            .rail_points(i)
+            .ok_or(EstimatorError::Table(LutError::Count {
+                what: "rail index",
+                value: i,
+            }))?;
+        if points.len() > N {
+            return Err(EstimatorError::Table(LutError::Profile(
+                ProfileError::Capacity {
+                    capacity: N,
+                    needed: points.len(),
+                },
+            )));
         }
+        let tr = table.track();
+        self.rail
+            .init_from_points(points, tr.rail_inclination, tr.gauge_depth)
+            .map_err(|e| match e {
+                ContactError::Profile(p) => EstimatorError::Table(LutError::Profile(p)),
+                e => EstimatorError::Contact(e),
+            })?;
         self.mounted = Some(key);
         Ok(())
+    }
+}
+
+/// A curve of the table seen on rail 0: the estimator mounts the curve's own rail as the only
+/// rail of the rig ([`EstimatorWork`]).
+struct OnMountedRail<'v, S>(&'v S);
+
+impl<S: CurveSamples> CurveSamples for OnMountedRail<'_, S> {
+    fn info(&self) -> crate::mbs::CurveInfo {
+        let mut info = self.0.info();
+        info.key.rail = 0;
+        info
+    }
+    fn wheels(&self) -> usize {
+        self.0.wheels()
+    }
+    fn samples(&self) -> usize {
+        self.0.samples()
+    }
+    fn record(&self, wheel: usize, sample: usize) -> Option<crate::mbs::WheelRecord> {
+        self.0.record(wheel, sample)
     }
 }
 
@@ -675,17 +732,12 @@ impl<'t, const N: usize> Estimator<'t, N> {
     }
 
     /// Accumulate every curve with the weights `w` into `work` (curve order of the table).
-    fn accumulate<const M: usize>(
+    fn accumulate<const M: usize, const C: usize, const F: usize>(
         &self,
         w: &[f64; MAX_CURVES],
-        work: &mut EstimatorWork<N, M>,
+        work: &mut EstimatorWork<N, M, C, F>,
         params: &WearStepParams,
     ) -> Result<(), EstimatorError> {
-        let rig = Rig {
-            rails: &work.rails,
-            wheelset: self.table.wheelset(),
-            track: self.table.track(),
-        };
         work.wear.clear();
         for (i, &wi) in w.iter().enumerate().take(self.table.curves()) {
             let view = self
@@ -695,11 +747,20 @@ impl<'t, const N: usize> Estimator<'t, N> {
                     what: "curve index",
                     value: i,
                 }))?;
+            if wi != 0.0 {
+                // (a curve of weight 0 is not evaluated: no rail needed)
+                work.mount(&self.table, view.info().key.rail as usize)?;
+            }
+            let rig = Rig {
+                rails: core::slice::from_ref(&work.rail),
+                wheelset: self.table.wheelset(),
+                track: self.table.track(),
+            };
             wearstep::accumulate_curve(
                 core::slice::from_ref(&self.profile),
                 self.wheels(),
                 i,
-                &view,
+                &OnMountedRail(&view),
                 wi,
                 &rig,
                 params,
@@ -711,9 +772,9 @@ impl<'t, const N: usize> Estimator<'t, N> {
     }
 
     /// `L_pred` from a wear step with the design weights on a copy of the profile.
-    fn predict<const M: usize>(
-        &self,
-        work: &mut EstimatorWork<N, M>,
+    fn predict<const M: usize, const C: usize, const F: usize>(
+        &mut self,
+        work: &mut EstimatorWork<N, M, C, F>,
     ) -> Result<f64, EstimatorError> {
         let mut w = [0.0; MAX_CURVES];
         for (i, o) in w.iter_mut().enumerate().take(self.table.curves()) {
@@ -721,18 +782,20 @@ impl<'t, const N: usize> Estimator<'t, N> {
         }
         let params = self.params.step;
         self.accumulate(&w, work, &params)?;
-        let mut copy = [self.profile.clone()];
-        let report = wearstep::apply_step(&mut copy, &params, &mut work.wear)
-            .map_err(EstimatorError::Step)?;
+        // A trial step: the update is built and checked in the workspace, not stored (no copy
+        // of the profile on the stack).
+        let report =
+            wearstep::trial_step(core::slice::from_mut(&mut self.profile), &params, &mut work.wear)
+                .map_err(EstimatorError::Step)?;
         Ok(predicted(&report, params.depth_limit))
     }
 
     /// Feed one record: reject it, or classify and accumulate it and run a wear step if the
     /// criterion is met (module docs). On `Err` nothing changed.
-    pub fn push<const M: usize>(
+    pub fn push<const M: usize, const C: usize, const F: usize>(
         &mut self,
         rec: &UsageRecord,
-        work: &mut EstimatorWork<N, M>,
+        work: &mut EstimatorWork<N, M, C, F>,
     ) -> Result<Event, EstimatorError> {
         let c = match classify(&self.table, rec, &self.params.classify) {
             Ok(c) => c,
@@ -741,7 +804,6 @@ impl<'t, const N: usize> Estimator<'t, N> {
                 return Ok(Event::Rejected(e));
             }
         };
-        work.mount(&self.table)?;
         let l_pred = match self.l_pred {
             Some(l) => l,
             None => self.predict(work)?,
@@ -877,15 +939,17 @@ impl<'t, const N: usize> Estimator<'t, N> {
 
     /// EN 15302 equivalent conicity at 3 mm of the current profile (both wheels) on the table's
     /// rail 0, Δr on [`DR_GRID`], default contact detection (as `wearcore-cli run` reports it).
-    pub fn conicity<const M: usize>(
+    pub fn conicity<const M: usize, const C: usize, const F: usize>(
         &self,
-        work: &mut EstimatorWork<N, M>,
+        work: &mut EstimatorWork<N, M, C, F>,
     ) -> Result<f64, EstimatorError> {
-        work.mount(&self.table)?;
-        let EstimatorWork { rails, contact, .. } = work;
-        let rail = rails
-            .first()
-            .ok_or(EstimatorError::TooManyRails { rails: 0 })?;
+        if self.table.rails() == 0 {
+            return Err(EstimatorError::TooManyRails { rails: 0 });
+        }
+        work.mount(&self.table, 0)?;
+        let EstimatorWork { rail, wear, .. } = work;
+        let contact = wear.contact_work();
+        let rail = &*rail;
         let p = &self.profile;
         let track = self.table.track();
         let geo = ContactGeometry::new(

@@ -123,44 +123,92 @@ impl<const N: usize> Profile<N> {
     ///
     /// Points may be given in increasing or decreasing `y`; decreasing input is reversed.
     pub fn from_points(kind: ProfileKind, points: &[(f64, f64)]) -> Result<Self, ProfileError> {
-        let n = points.len();
-        Self::check_count(n)?;
         let mut p = Self::empty(kind);
-        let reverse = match (points.first(), points.last()) {
-            (Some(a), Some(b)) => b.0 < a.0,
-            _ => false,
-        };
-        for (i, &(y, z)) in points.iter().enumerate() {
+        p.fill_from_points(kind, points.iter().copied())?;
+        Ok(p)
+    }
+
+    /// In place: as [`Profile::from_points`] from an iterator of `(y, z)` points (e.g. read
+    /// from a table in flash), without a point buffer or a profile temporary on the stack. On
+    /// error `self` is left empty (0 points).
+    pub fn fill_from_points<I>(&mut self, kind: ProfileKind, points: I) -> Result<(), ProfileError>
+    where
+        I: IntoIterator<Item = (f64, f64)>,
+        I::IntoIter: ExactSizeIterator,
+    {
+        let points = points.into_iter();
+        let n = points.len();
+        self.kind = kind;
+        self.len = 0;
+        Self::check_count(n)?;
+        let mut count = 0usize;
+        for (i, ((y, z), (oy, oz))) in points
+            .zip(self.y.iter_mut().zip(self.z.iter_mut()))
+            .enumerate()
+        {
             if !y.is_finite() || !z.is_finite() {
                 return Err(ProfileError::NonFinite { index: i });
             }
-            let k = if reverse { n - 1 - i } else { i };
-            p.y[k] = y;
-            p.z[k] = z;
+            *oy = y;
+            *oz = z;
+            count += 1;
         }
-        p.len = n;
-        p.finish()
+        if count != n {
+            return Err(ProfileError::InvalidArgument);
+        }
+        // Decreasing input (last y below the first) is reversed, as `from_points` does.
+        if n >= 2 && self.y[n - 1] < self.y[0] {
+            self.y[..n].reverse();
+            self.z[..n].reverse();
+        }
+        self.len = n;
+        self.finish_in_place()
     }
 
-    /// Build a profile from separate `y` and `z` slices (same rules as [`Profile::from_points`]).
-    pub fn from_slices(kind: ProfileKind, y: &[f64], z: &[f64]) -> Result<Self, ProfileError> {
+    /// In place: as [`Profile::from_slices`] (no profile temporary). On error `self` is left
+    /// empty (0 points).
+    pub fn fill_from_slices(
+        &mut self,
+        kind: ProfileKind,
+        y: &[f64],
+        z: &[f64],
+    ) -> Result<(), ProfileError> {
+        self.kind = kind;
+        self.len = 0;
         if y.len() != z.len() {
             return Err(ProfileError::InvalidArgument);
         }
         let n = y.len();
         Self::check_count(n)?;
-        let mut p = Self::empty(kind);
         let reverse = n >= 2 && y[n - 1] < y[0];
         for i in 0..n {
             if !y[i].is_finite() || !z[i].is_finite() {
                 return Err(ProfileError::NonFinite { index: i });
             }
             let k = if reverse { n - 1 - i } else { i };
-            p.y[k] = y[i];
-            p.z[k] = z[i];
+            self.y[k] = y[i];
+            self.z[k] = z[i];
         }
-        p.len = n;
-        p.finish()
+        self.len = n;
+        self.finish_in_place()
+    }
+
+    /// In place: a copy of `other` (every field, as `clone`, without a temporary).
+    pub fn copy_from(&mut self, other: &Self) {
+        self.kind = other.kind;
+        self.len = other.len;
+        self.y = other.y;
+        self.z = other.z;
+        self.m = other.m;
+        self.index = other.index;
+        self.bucket_scale = other.bucket_scale;
+    }
+
+    /// Build a profile from separate `y` and `z` slices (same rules as [`Profile::from_points`]).
+    pub fn from_slices(kind: ProfileKind, y: &[f64], z: &[f64]) -> Result<Self, ProfileError> {
+        let mut p = Self::empty(kind);
+        p.fill_from_slices(kind, y, z)?;
+        Ok(p)
     }
 
     fn check_count(n: usize) -> Result<(), ProfileError> {
@@ -176,7 +224,10 @@ impl<const N: usize> Profile<N> {
         Ok(())
     }
 
-    fn empty(kind: ProfileKind) -> Self {
+    /// A profile with no points (`const`: a placeholder for a `static` workspace, filled in
+    /// place later with [`Profile::fill_from_slices`] or [`Profile::fill_from_points`]). It is
+    /// not a valid profile: evaluations return `None`, constructors from it fail.
+    pub const fn empty(kind: ProfileKind) -> Self {
         Self {
             kind,
             len: 0,
@@ -189,6 +240,20 @@ impl<const N: usize> Profile<N> {
     }
 
     fn finish(mut self) -> Result<Self, ProfileError> {
+        self.finish_in_place()?;
+        Ok(self)
+    }
+
+    /// Check monotonicity, solve the spline, build the index (on error `len` is set to 0).
+    fn finish_in_place(&mut self) -> Result<(), ProfileError> {
+        let r = self.finish_inner();
+        if r.is_err() {
+            self.len = 0;
+        }
+        r
+    }
+
+    fn finish_inner(&mut self) -> Result<(), ProfileError> {
         let n = self.len;
         for i in 1..n {
             if self.y[i] <= self.y[i - 1] {
@@ -206,7 +271,7 @@ impl<const N: usize> Profile<N> {
             &mut scratch[..n],
         )?;
         self.build_index();
-        Ok(self)
+        Ok(())
     }
 
     fn build_index(&mut self) {
@@ -343,6 +408,23 @@ impl<const N: usize> Profile<N> {
 
     /// The profile resampled uniformly over `[y0, y1]` (inside the profile) with spacing `step`.
     pub fn resampled_range(&self, y0: f64, y1: f64, step: f64) -> Result<Self, ProfileError> {
+        let mut p = Self::empty(self.kind);
+        let n = self.resample_range_into(y0, y1, step, &mut p.y, &mut p.z)?;
+        p.len = n;
+        p.finish()
+    }
+
+    /// The points of [`Profile::resampled_range`] written into `y` and `z` (at most their
+    /// length and `N`; returns the count), without building the profile: the same points bit
+    /// for bit, for in-place updates (the wear step).
+    pub fn resample_range_into(
+        &self,
+        y0: f64,
+        y1: f64,
+        step: f64,
+        y: &mut [f64],
+        z: &mut [f64],
+    ) -> Result<usize, ProfileError> {
         if !(step.is_finite() && step > 0.0 && y0.is_finite() && y1.is_finite() && y1 > y0) {
             return Err(ProfileError::InvalidArgument);
         }
@@ -353,28 +435,27 @@ impl<const N: usize> Profile<N> {
         let whole = math::floor(span + 1e-9);
         let ends_on_grid = (span - whole).abs() < 1e-9;
         let needed_f = whole + if ends_on_grid { 1.0 } else { 2.0 };
-        if needed_f > N as f64 {
+        let cap = N.min(y.len()).min(z.len());
+        if needed_f > cap as f64 {
             // Saturating float-to-int conversion: a huge span reports usize::MAX.
             return Err(ProfileError::Capacity {
-                capacity: N,
+                capacity: cap,
                 needed: needed_f as usize,
             });
         }
         let n = needed_f as usize;
         Self::check_count(n)?;
-        let mut p = Self::empty(self.kind);
         let mut hint = 0usize;
-        for i in 0..n {
-            let y = if i + 1 == n { y1 } else { y0 + step * i as f64 };
-            while hint + 2 < self.len && self.y[hint + 1] <= y {
+        for (i, (oy, oz)) in y.iter_mut().zip(z.iter_mut()).take(n).enumerate() {
+            let yi = if i + 1 == n { y1 } else { y0 + step * i as f64 };
+            while hint + 2 < self.len && self.y[hint + 1] <= yi {
                 hint += 1;
             }
-            let v = self.eval_on(hint, y).ok_or(ProfileError::OutOfRange)?;
-            p.y[i] = y;
-            p.z[i] = v.value;
+            let v = self.eval_on(hint, yi).ok_or(ProfileError::OutOfRange)?;
+            *oy = yi;
+            *oz = v.value;
         }
-        p.len = n;
-        p.finish()
+        Ok(n)
     }
 
     /// The profile smoothed by a Reinsch smoothing spline with cut-off wavelength `wavelength`
@@ -419,6 +500,36 @@ impl<const N: usize> Profile<N> {
         }
         p.len = self.len;
         p.finish()
+    }
+
+    /// In place: `source` rotated as [`Profile::rotated`] (bit-identical), without a temporary.
+    /// `source` may not be `self`; use [`Profile::rotate`] for that. On error `self` is left
+    /// empty.
+    pub fn fill_rotated(
+        &mut self,
+        source: &Self,
+        angle: f64,
+        y_c: f64,
+        z_c: f64,
+    ) -> Result<(), ProfileError> {
+        self.copy_from(source);
+        self.rotate(angle, y_c, z_c)
+    }
+
+    /// In place: rotate this profile as [`Profile::rotated`] does (bit-identical). On error
+    /// `self` is left empty.
+    pub fn rotate(&mut self, angle: f64, y_c: f64, z_c: f64) -> Result<(), ProfileError> {
+        if !(angle.is_finite() && y_c.is_finite() && z_c.is_finite()) {
+            self.len = 0;
+            return Err(ProfileError::InvalidArgument);
+        }
+        let (s, c) = (math::sin(angle), math::cos(angle));
+        for (y, z) in self.y.iter_mut().zip(self.z.iter_mut()).take(self.len) {
+            let (dy, dz) = (*y - y_c, *z - z_c);
+            *y = y_c + c * dy - s * dz;
+            *z = z_c + s * dy + c * dz;
+        }
+        self.finish_in_place()
     }
 
     /// The profile translated by `(dy, dz)`.

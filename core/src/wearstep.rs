@@ -84,15 +84,15 @@ use crate::contact::{
     ContactError, ContactGeometry, ContactPoint, ContactWork, DetectionParams, MountedRail,
     MAX_CONTACTS,
 };
-use crate::fastsim::{Fastsim, FastsimError, FastsimInput};
+use crate::fastsim::{FastsimError, FastsimInput, FastsimStrips};
 use crate::hertz::{self, HertzError, Material};
 use crate::math;
 use crate::mbs::{ContactRecord, CurveSamples, WheelRecord};
 use crate::profile::{Profile, ProfileError};
 use crate::spline::{self, SmoothingWork};
 use crate::wear::{
-    self, ContactOnProfile, Lubrication, PatchLateral, StripWear, WearDistribution, WearError,
-    WearMap, WearModel,
+    self, ContactOnProfile, Lubrication, PatchLateral, PatchWearError, StripWear,
+    WearDistribution, WearError, WearMap, WearModel,
 };
 use crate::wheelset::{Side, TrackGeometry, WheelsetGeometry};
 
@@ -405,26 +405,40 @@ pub struct StepReport {
 }
 
 /// Workspace of the wear step: contact work, FASTSIM, distributions, smoothing scratch.
-/// `N` is the profile capacity, `M` the number of bins of the wear grid. See the module docs
-/// for its size.
+/// `N` is the profile capacity, `M` the number of bins of the wear grid, `P` the number of
+/// profiles one step can update (at most [`MAX_PROFILES`]; 1 for an onboard unit), `C` and `F`
+/// the coarse and fine capacities of the contact workspace ([`ContactWork`]; the defaults
+/// 1024 × 1024 are the host's). See the module docs for its size.
 #[derive(Clone)]
-pub struct WearWork<const N: usize, const M: usize> {
-    contact: ContactWork<1024, 1024>,
-    fastsim: Fastsim<GRID, GRID>,
+pub struct WearWork<
+    const N: usize,
+    const M: usize,
+    const P: usize = MAX_PROFILES,
+    const C: usize = 1024,
+    const F: usize = 1024,
+> {
+    contact: ContactWork<C, F>,
+    fastsim: FastsimStrips<GRID, GRID>,
     strips: StripWear<GRID>,
     side: [WearDistribution<M>; 2],
     /// Σ ω_i w_i / (L_i n_p) per profile (not yet divided by Σω).
-    rate: [[f64; M]; MAX_PROFILES],
+    rate: [[f64; M]; P],
     /// Worn volume rate per profile, same weighting [m³/m · Σω].
-    volume_rate: [f64; MAX_PROFILES],
+    volume_rate: [f64; P],
     /// Applied step wear per profile (after [`apply_step`]).
-    step: [[f64; M]; MAX_PROFILES],
+    step: [[f64; M]; P],
     x: [f64; M],
     sm_m: [f64; M],
-    smooth_m: SmoothingWork<M>,
-    smooth_n: SmoothingWork<N>,
+    /// Smoothing scratch of the wear rate (`M` bins) and of the updated profile (`N` points):
+    /// one workspace of `N ≥ M` points serves both.
+    smooth: SmoothingWork<N>,
+    /// The updated profile's points and the smoothed heights / second derivatives.
     py: [f64; N],
     pz: [f64; N],
+    fz: [f64; N],
+    fm: [f64; N],
+    /// The moved / resampled / checked profile of the update (in place, no stack temporaries).
+    prof: Profile<N>,
     y0: f64,
     dy: f64,
     weight_sum: f64,
@@ -436,36 +450,30 @@ pub struct WearWork<const N: usize, const M: usize> {
     applied: bool,
 }
 
-impl<const N: usize, const M: usize> WearWork<N, M> {
-    /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (profile lateral coordinate \[m\]);
-    /// it must cover the worn part of the profile (e.g. `y0 = −0.070`, `dy = 0.1 mm`, `M = 1301`
-    /// for S1002). Volume outside the grid is lost and reported.
-    pub fn new(y0: f64, dy: f64) -> Result<Self, WearStepError> {
-        if M < 4 {
-            return Err(WearStepError::InvalidGrid);
-        }
-        let d = WearDistribution::<M>::new(y0, dy).map_err(|_| WearStepError::InvalidGrid)?;
-        let fastsim = Fastsim::new().map_err(|_| WearStepError::InvalidGrid)?;
-        let mut x = [0.0; M];
-        for (k, v) in x.iter_mut().enumerate() {
-            *v = d.bin_centre(k);
-        }
-        Ok(Self {
+impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: usize>
+    WearWork<N, M, P, C, F>
+{
+    /// An all-zero workspace without a grid (`const`: a `static` gets it without any temporary
+    /// on the stack). [`Self::init`] it before use; until then every step fails.
+    pub const fn empty() -> Self {
+        Self {
             contact: ContactWork::new(),
-            fastsim,
+            fastsim: FastsimStrips::empty(),
             strips: StripWear::new(),
-            side: [d, d],
-            rate: [[0.0; M]; MAX_PROFILES],
-            volume_rate: [0.0; MAX_PROFILES],
-            step: [[0.0; M]; MAX_PROFILES],
-            x,
+            side: [WearDistribution::empty(), WearDistribution::empty()],
+            rate: [[0.0; M]; P],
+            volume_rate: [0.0; P],
+            step: [[0.0; M]; P],
+            x: [0.0; M],
             sm_m: [0.0; M],
-            smooth_m: SmoothingWork::new(),
-            smooth_n: SmoothingWork::new(),
+            smooth: SmoothingWork::new(),
             py: [0.0; N],
             pz: [0.0; N],
-            y0,
-            dy,
+            fz: [0.0; N],
+            fm: [0.0; N],
+            prof: Profile::empty(crate::profile::ProfileKind::Wheel),
+            y0: 0.0,
+            dy: 0.0,
             weight_sum: 0.0,
             volume_in: 0.0,
             volume_outside: 0.0,
@@ -473,7 +481,46 @@ impl<const N: usize, const M: usize> WearWork<N, M> {
             undetected: 0,
             lifted: 0,
             applied: false,
-        })
+        }
+    }
+
+    /// In place: the wear grid `y0 + k·dy`, `k = 0..M`, everything accumulated forgotten (as
+    /// [`Self::new`], without a temporary). Needs `4 ≤ M ≤ N` (the smoothing scratch is
+    /// shared) and `P ≥ 1`.
+    pub fn init(&mut self, y0: f64, dy: f64) -> Result<(), WearStepError> {
+        if M < 4 || M > N || P == 0 {
+            return Err(WearStepError::InvalidGrid);
+        }
+        for d in self.side.iter_mut() {
+            d.init(y0, dy).map_err(|_| WearStepError::InvalidGrid)?;
+        }
+        self.fastsim
+            .init()
+            .map_err(|_| WearStepError::InvalidGrid)?;
+        let [d, _] = &self.side;
+        for (k, v) in self.x.iter_mut().enumerate() {
+            *v = d.bin_centre(k);
+        }
+        self.y0 = y0;
+        self.dy = dy;
+        self.clear();
+        Ok(())
+    }
+
+    /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (profile lateral coordinate \[m\]);
+    /// it must cover the worn part of the profile (e.g. `y0 = −0.070`, `dy = 0.1 mm`, `M = 1301`
+    /// for S1002). Volume outside the grid is lost and reported. By value: box it on the host,
+    /// or use [`Self::empty`] + [`Self::init`] for a `static`.
+    pub fn new(y0: f64, dy: f64) -> Result<Self, WearStepError> {
+        let mut w = Self::empty();
+        w.init(y0, dy)?;
+        Ok(w)
+    }
+
+    /// The contact workspace (lent to other contact evaluations between steps, e.g. the
+    /// estimator's conicity; it holds no state between calls).
+    pub(crate) fn contact_work(&mut self) -> &mut ContactWork<C, F> {
+        &mut self.contact
     }
 
     /// Forget everything accumulated (grid kept). [`wear_step`] calls it first.
@@ -481,9 +528,9 @@ impl<const N: usize, const M: usize> WearWork<N, M> {
         for s in self.side.iter_mut() {
             s.clear();
         }
-        self.rate = [[0.0; M]; MAX_PROFILES];
-        self.volume_rate = [0.0; MAX_PROFILES];
-        self.step = [[0.0; M]; MAX_PROFILES];
+        self.rate = [[0.0; M]; P];
+        self.volume_rate = [0.0; P];
+        self.step = [[0.0; M]; P];
         self.weight_sum = 0.0;
         self.volume_in = 0.0;
         self.volume_outside = 0.0;
@@ -551,25 +598,30 @@ impl<const N: usize, const M: usize> WearWork<N, M> {
         params: &WearStepParams,
     ) -> Result<Profile<N>, WearStepError> {
         params.validate()?;
-        let mut scratch = Scratch {
+        let grid = (self.y0, self.dy);
+        let mut scratch = self.scratch();
+        updated_profile(index, profile, depth, grid, params, &mut scratch)?;
+        Ok(self.prof.clone())
+    }
+
+    fn scratch(&mut self) -> Scratch<'_, N> {
+        Scratch {
             py: &mut self.py,
             pz: &mut self.pz,
-            smooth: &mut self.smooth_n,
-        };
-        moved_profile(
-            index,
-            profile,
-            depth,
-            (self.y0, self.dy),
-            params,
-            &mut scratch,
-        )
+            fz: &mut self.fz,
+            fm: &mut self.fm,
+            prof: &mut self.prof,
+            smooth: &mut self.smooth,
+        }
     }
 }
 
 struct Scratch<'w, const N: usize> {
     py: &'w mut [f64; N],
     pz: &'w mut [f64; N],
+    fz: &'w mut [f64; N],
+    fm: &'w mut [f64; N],
+    prof: &'w mut Profile<N>,
     smooth: &'w mut SmoothingWork<N>,
 }
 
@@ -603,18 +655,23 @@ fn worn_extent<const M: usize>(depth: &[f64; M], grid: (f64, f64)) -> Option<(f6
     Some((y0 + first as f64 * dy, y0 + (last + 1) as f64 * dy))
 }
 
-fn moved_profile<const N: usize, const M: usize>(
+/// The updated `profile` (module docs, "Profile update") into `s.prof`, in place: moved
+/// knots, rebuilt, resampled and locally smoothed, with the arithmetic of the by-value chain
+/// `from_slices → resampled_range → smoothed → from_slices` (the same operations in the same
+/// order) but no profile temporary on the stack.
+fn updated_profile<const N: usize, const M: usize>(
     index: usize,
     profile: &Profile<N>,
     depth: &[f64; M],
     grid: (f64, f64),
     params: &WearStepParams,
     s: &mut Scratch<'_, N>,
-) -> Result<Profile<N>, WearStepError> {
+) -> Result<(), WearStepError> {
     let bad = |error| WearStepError::InvalidProfile {
         profile: index,
         error,
     };
+    let kind = profile.kind();
     let n = profile.len().min(N);
     let ys = profile.y();
     let mut prev = f64::NEG_INFINITY;
@@ -644,13 +701,17 @@ fn moved_profile<const N: usize, const M: usize>(
         *oy = ny;
         *oz = nz;
     }
-    let (py, pz) = (s.py.get(..n).unwrap_or(&[]), s.pz.get(..n).unwrap_or(&[]));
-    let moved = Profile::<N>::from_slices(profile.kind(), py, pz).map_err(bad)?;
-    let moved = if params.profile_step > 0.0 {
+    // The moved profile.
+    {
+        let (py, pz) = (s.py.get(..n).unwrap_or(&[]), s.pz.get(..n).unwrap_or(&[]));
+        s.prof.fill_from_slices(kind, py, pz).map_err(bad)?;
+    }
+    if params.profile_step > 0.0 {
         // Resample on the old profile's grid y_min_old + k·step so a uniformly spaced profile
         // stays uniform (the contact scan visits its knots directly).
         let step = params.profile_step;
         let base = profile.y_min();
+        let moved = &*s.prof;
         // First and last grid points inside the moved range (a knot within rounding of the
         // range end must not fall outside it: `resampled_range` rejects that).
         let mut k0 = math::ceil((moved.y_min() - base) / step);
@@ -663,26 +724,40 @@ fn moved_profile<const N: usize, const M: usize>(
             k1 -= 1.0;
         }
         let b = a + k1 * step;
-        moved.resampled_range(a, b, step).map_err(bad)?
-    } else {
-        moved
-    };
-    let out = match worn_extent(depth, grid) {
-        Some((lo, hi)) if params.profile_smoothing > 0.0 => {
+        let m = moved
+            .resample_range_into(a, b, step, &mut s.py[..], &mut s.pz[..])
+            .map_err(bad)?;
+        let (py, pz) = (s.py.get(..m).unwrap_or(&[]), s.pz.get(..m).unwrap_or(&[]));
+        s.prof.fill_from_slices(kind, py, pz).map_err(bad)?;
+    }
+    // `s.prof` is the moved (resampled) profile and `s.py`, `s.pz` hold its points.
+    let nn = s.prof.len().min(N);
+    if let Some((lo, hi)) = worn_extent(depth, grid) {
+        if params.profile_smoothing > 0.0 {
             // Smooth only where the profile changed: weight 1 within `2L` of the worn zone,
             // falling linearly to 0 over the next `2L` (L = profile_smoothing). Unworn parts keep
             // their knots exactly (a global smoothing would move the near-vertical flange back
             // of a new S1002 by ~1 mm at its end and ring by µm at its joints, every step).
-            let sm = moved
-                .smoothed(params.profile_smoothing, s.smooth)
-                .map_err(bad)?;
+            // (as `Profile::smoothed`: a Reinsch spline through the knots, heights only)
+            let (fz, fm) = (
+                s.fz.get_mut(..nn).unwrap_or(&mut []),
+                s.fm.get_mut(..nn).unwrap_or(&mut []),
+            );
+            spline::smoothing_spline(
+                s.prof.y(),
+                s.prof.z(),
+                spline::lambda_for_wavelength(params.profile_smoothing),
+                fz,
+                fm,
+                s.smooth,
+            )
+            .map_err(|e| bad(ProfileError::from(e)))?;
             let margin = 2.0 * params.profile_smoothing;
-            let nn = moved.len().min(N);
             for (((y, z), (&yu, &zu)), &zs) in
                 s.py.iter_mut()
                     .zip(s.pz.iter_mut())
-                    .zip(moved.y().iter().zip(moved.z().iter()))
-                    .zip(sm.z().iter())
+                    .zip(s.prof.y().iter().zip(s.prof.z().iter()))
+                    .zip(s.fz.iter())
             {
                 let d = if yu < lo {
                     lo - yu
@@ -696,14 +771,13 @@ fn moved_profile<const N: usize, const M: usize>(
                 *z = zu + chi * (zs - zu);
             }
             let (py, pz) = (s.py.get(..nn).unwrap_or(&[]), s.pz.get(..nn).unwrap_or(&[]));
-            Profile::<N>::from_slices(profile.kind(), py, pz).map_err(bad)?
+            s.prof.fill_from_slices(kind, py, pz).map_err(bad)?;
         }
-        _ => moved,
-    };
-    if let Some(i) = out.z().iter().position(|z| !z.is_finite()) {
+    }
+    if let Some(i) = s.prof.z().iter().position(|z| !z.is_finite()) {
         return Err(bad(ProfileError::NonFinite { index: i }));
     }
-    Ok(out)
+    Ok(())
 }
 
 fn lub_side(side: Side) -> usize {
@@ -839,7 +913,14 @@ fn record_load(r: &WheelRecord) -> Option<f64> {
 /// On error the workspace holds a partial accumulation: [`WearWork::clear`] it before reuse
 /// ([`wear_step`] does).
 #[allow(clippy::too_many_arguments)]
-pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
+pub fn accumulate_curve<
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const C: usize,
+    const F: usize,
+    S: CurveSamples,
+>(
     profiles: &[Profile<N>],
     wheel_profile: &[usize],
     curve_index: usize,
@@ -847,10 +928,10 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
     weight: f64,
     rig: &Rig<'_, N>,
     params: &WearStepParams,
-    work: &mut WearWork<N, M>,
+    work: &mut WearWork<N, M, P, C, F>,
 ) -> Result<(), WearStepError> {
     params.validate()?;
-    if profiles.is_empty() || profiles.len() > MAX_PROFILES {
+    if profiles.is_empty() || profiles.len() > P.min(MAX_PROFILES) {
         return Err(WearStepError::ProfileCount {
             count: profiles.len(),
         });
@@ -1004,21 +1085,29 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
                         error,
                     })?;
                     let input = FastsimInput::from_hertz(&hz, xi, et, ph, key.friction, key.speed);
-                    work.fastsim
-                        .solve(&input, &params.material)
-                        .map_err(|error| WearStepError::Fastsim {
-                            curve: ci,
-                            wheel: j,
-                            sample: s,
-                            error,
-                        })?;
                     let werr = |error| WearStepError::Wear {
                         curve: ci,
                         wheel: j,
                         sample: s,
                         error,
                     };
-                    wear::patch_wear(&work.fastsim, &model, &mut work.strips).map_err(werr)?;
+                    // FASTSIM and Archard/Jendel in one pass (no stored element field).
+                    wear::streamed_patch_wear(
+                        &mut work.fastsim,
+                        &input,
+                        &params.material,
+                        &model,
+                        &mut work.strips,
+                    )
+                    .map_err(|e| match e {
+                        PatchWearError::Fastsim(error) => WearStepError::Fastsim {
+                            curve: ci,
+                            wheel: j,
+                            sample: s,
+                            error,
+                        },
+                        PatchWearError::Wear(error) => werr(error),
+                    })?;
                     let on = ContactOnProfile {
                         y_contact: p.y_wheel,
                         contact_angle: p.angle,
@@ -1071,13 +1160,39 @@ pub fn accumulate_curve<const N: usize, const M: usize, S: CurveSamples>(
 
 /// Scale the accumulated wear to one step, smooth it, and update the profiles (module docs).
 /// On error no profile is changed.
-pub fn apply_step<const N: usize, const M: usize>(
+pub fn apply_step<const N: usize, const M: usize, const P: usize, const C: usize, const F: usize>(
     profiles: &mut [Profile<N>],
     params: &WearStepParams,
-    work: &mut WearWork<N, M>,
+    work: &mut WearWork<N, M, P, C, F>,
+) -> Result<StepReport, WearStepError> {
+    step_inner(profiles, params, work, true)
+}
+
+/// [`apply_step`] without storing the updated profiles (`profiles` is not changed; every update
+/// is still built and checked, so the report and the errors are those of [`apply_step`]): the
+/// estimator's prediction of the step distance, without a copy of the profile.
+pub(crate) fn trial_step<
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const C: usize,
+    const F: usize,
+>(
+    profiles: &mut [Profile<N>],
+    params: &WearStepParams,
+    work: &mut WearWork<N, M, P, C, F>,
+) -> Result<StepReport, WearStepError> {
+    step_inner(profiles, params, work, false)
+}
+
+fn step_inner<const N: usize, const M: usize, const P: usize, const C: usize, const F: usize>(
+    profiles: &mut [Profile<N>],
+    params: &WearStepParams,
+    work: &mut WearWork<N, M, P, C, F>,
+    store: bool,
 ) -> Result<StepReport, WearStepError> {
     params.validate()?;
-    if profiles.is_empty() || profiles.len() > MAX_PROFILES {
+    if profiles.is_empty() || profiles.len() > P.min(MAX_PROFILES) {
         return Err(WearStepError::ProfileCount {
             count: profiles.len(),
         });
@@ -1093,22 +1208,16 @@ pub fn apply_step<const N: usize, const M: usize>(
         let (Some(rate), Some(out)) = (work.rate.get(p), work.step.get_mut(p)) else {
             continue;
         };
-        let mut raw = [0.0; M];
+        // The unsmoothed rate in the (N ≥ M) scratch `fz`: no `[f64; M]` on the stack.
+        let raw = work.fz.get_mut(..M).ok_or(WearStepError::InvalidGrid)?;
         for (o, r) in raw.iter_mut().zip(rate.iter()) {
             *o = r / work.weight_sum;
         }
         if params.wear_smoothing > 0.0 {
-            spline::smoothing_spline(
-                &work.x,
-                &raw,
-                lambda,
-                out,
-                &mut work.sm_m,
-                &mut work.smooth_m,
-            )
-            .map_err(|_| WearStepError::InvalidGrid)?;
+            spline::smoothing_spline(&work.x, raw, lambda, out, &mut work.sm_m, &mut work.smooth)
+                .map_err(|_| WearStepError::InvalidGrid)?;
         } else {
-            *out = raw;
+            out.copy_from_slice(raw);
         }
         for v in out.iter_mut() {
             if !v.is_finite() {
@@ -1147,9 +1256,11 @@ pub fn apply_step<const N: usize, const M: usize>(
         }
         *area = a;
     }
-    // Two passes: check every update first, then store (deterministic, so identical).
+    // Two passes: check every update first, then store (deterministic, so identical). Each
+    // update is built in place in the workspace and copied into the caller's profile.
     for commit in [false, true] {
         for p in 0..np {
+            let grid = (work.y0, work.dy);
             let (Some(depth), Some(prof)) = (work.step.get(p), profiles.get_mut(p)) else {
                 continue;
             };
@@ -1159,11 +1270,17 @@ pub fn apply_step<const N: usize, const M: usize>(
             let mut scratch = Scratch {
                 py: &mut work.py,
                 pz: &mut work.pz,
-                smooth: &mut work.smooth_n,
+                fz: &mut work.fz,
+                fm: &mut work.fm,
+                prof: &mut work.prof,
+                smooth: &mut work.smooth,
             };
-            let new = moved_profile(p, prof, depth, (work.y0, work.dy), params, &mut scratch)?;
+            if commit && !store {
+                continue;
+            }
+            updated_profile(p, prof, depth, grid, params, &mut scratch)?;
             if commit {
-                *prof = new;
+                prof.copy_from(&work.prof);
             }
         }
     }
@@ -1188,13 +1305,20 @@ pub fn apply_step<const N: usize, const M: usize>(
 
 /// One complete (simplified) wear step with the curves' own weights `info.weight`:
 /// [`WearWork::clear`], [`accumulate_curve`] for every curve, [`apply_step`].
-pub fn wear_step<const N: usize, const M: usize, S: CurveSamples>(
+pub fn wear_step<
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const C: usize,
+    const F: usize,
+    S: CurveSamples,
+>(
     profiles: &mut [Profile<N>],
     wheel_profile: &[usize],
     curves: &[S],
     rig: &Rig<'_, N>,
     params: &WearStepParams,
-    work: &mut WearWork<N, M>,
+    work: &mut WearWork<N, M, P, C, F>,
 ) -> Result<StepReport, WearStepError> {
     work.clear();
     for (i, c) in curves.iter().enumerate() {
@@ -1206,14 +1330,21 @@ pub fn wear_step<const N: usize, const M: usize, S: CurveSamples>(
 
 /// As [`wear_step`] with the weights `weights[i]` instead of `info.weight` (e.g. measured
 /// running distances per type curve, issue 6); normalised by their sum.
-pub fn wear_step_weighted<const N: usize, const M: usize, S: CurveSamples>(
+pub fn wear_step_weighted<
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const C: usize,
+    const F: usize,
+    S: CurveSamples,
+>(
     profiles: &mut [Profile<N>],
     wheel_profile: &[usize],
     curves: &[S],
     weights: &[f64],
     rig: &Rig<'_, N>,
     params: &WearStepParams,
-    work: &mut WearWork<N, M>,
+    work: &mut WearWork<N, M, P, C, F>,
 ) -> Result<StepReport, WearStepError> {
     work.clear();
     for (i, c) in curves.iter().enumerate() {
