@@ -249,3 +249,68 @@ fn finish_sample(out: &mut MbsSamples, seen: &[bool]) {
         }
     }
 }
+
+/// The table `bytes` re-encoded with coarse rails, for an onboard unit whose profile capacity
+/// is sized to a coarse wheel (docs/onboard.md §5): every rail is cut to the part at most
+/// `depth` \[m\] below its highest point (the head; the contact and the gauge point, 14 mm
+/// down, lie there) and thinned to a subset of its own points at least `arc_step` \[m\] apart
+/// along the profile (arc length, so the near-vertical gauge face keeps its points; a uniform
+/// lateral resampling would flatten it), first and last point kept. Header, curves and samples
+/// are copied unchanged. The samples were simulated on the stored rails; the thinned rail
+/// interpolates a subset of their knots, so the wear step's contact re-detection sees the same
+/// rail within the spline's interpolation error.
+pub fn with_coarse_rails(bytes: &[u8], arc_step: f64, depth: f64) -> Result<Vec<u8>> {
+    use wearcore::lut::Table;
+    if !(arc_step.is_finite() && arc_step > 0.0 && depth.is_finite() && depth > 0.0) {
+        bail!("rail step and depth must be positive, got {arc_step} and {depth}");
+    }
+    let t = Table::parse(bytes).map_err(|e| anyhow!("look-up table: {e}"))?;
+    let mut rails: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    for i in 0..t.rails() {
+        let pts: Vec<(f64, f64)> = t
+            .rail_points(i)
+            .ok_or_else(|| anyhow!("rail {i} missing"))?
+            .collect();
+        let top = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let first = pts.iter().position(|p| p.1 >= top - depth);
+        let last = pts.iter().rposition(|p| p.1 >= top - depth);
+        let (Some(first), Some(last)) = (first, last) else {
+            bail!("rail {i}: no points");
+        };
+        let head = &pts[first..=last];
+        let (mut y, mut z) = (Vec::new(), Vec::new());
+        let mut arc = 0.0;
+        for (k, p) in head.iter().enumerate() {
+            if k > 0 {
+                let q = head[k - 1];
+                arc += (p.0 - q.0).hypot(p.1 - q.1);
+            }
+            if k == 0 || k + 1 == head.len() || arc >= arc_step {
+                y.push(p.0);
+                z.push(p.1);
+                arc = 0.0;
+            }
+        }
+        rails.push((y, z));
+    }
+    let rail_points: Vec<RailPoints> = rails
+        .iter()
+        .map(|(y, z)| RailPoints { y, z })
+        .collect();
+    let spec = TableSpec {
+        wheelset: t.wheelset(),
+        track: t.track(),
+        rails: &rail_points,
+        wheels: t.wheels(),
+        quantisation: t.quantisation(),
+    };
+    let views: Vec<_> = (0..t.curves())
+        .map(|i| t.curve(i).ok_or_else(|| anyhow!("curve {i} missing")))
+        .collect::<Result<_>>()?;
+    let dyns: Vec<&dyn CurveSamples> = views.iter().map(|v| v as &dyn CurveSamples).collect();
+    let n = lut::encoded_len(&spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
+    let mut buf = vec![0u8; n];
+    let written = lut::write(&mut buf, &spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
+    buf.truncate(written);
+    Ok(buf)
+}

@@ -1,13 +1,16 @@
 //! Host side of the firmware harness (docs/onboard.md, issue 6 §3). The firmware
 //! (`core/firmware`, run under QEMU mps2-an386 by `.ci/run`, section "firmware") restores
-//! `fixtures/onboard/initial.state` on `fixtures/onboard/short.lut`, replays
-//! `fixtures/onboard/replay.csv` through `Estimator<4096>` and compares the profile digest with
+//! `fixtures/onboard/onboard.state` on `fixtures/onboard/onboard.lut`, replays
+//! `fixtures/onboard/replay.csv` through the onboard configuration of `expected.rs`
+//! (`Estimator<136>` + `EstimatorWork<136, 131, 160, 96>`, a 1 mm wheel, coarse rails:
+//! the 64 KiB budget of issue 6 §4) and compares the profile digest with
 //! `core/firmware/src/expected.rs`. This test does the same on the build host, independently:
 //! it includes the firmware's parser (`core/firmware/src/replay.rs`) and `expected.rs` verbatim
 //! (`#[path]`), checks the parser against a plain std parse of the same file, runs the replay
 //! through `Estimator` on x86_64 and asserts the digest and counters equal the firmware's
 //! constants. Host and target each compute the digest; equality of both with the constant is
-//! the bit-identity check (libm and plain IEEE arithmetic give the same bits on both).
+//! the bit-identity check (libm and plain IEEE arithmetic give the same bits on both). It also
+//! rebuilds the onboard fixtures from `short.lut` and the S1002 file.
 
 #[allow(dead_code)]
 #[path = "../../core/firmware/src/expected.rs"]
@@ -16,22 +19,69 @@ mod expected;
 #[path = "../../core/firmware/src/replay.rs"]
 mod replay;
 
-use wearcore::estimator::{Estimator, EstimatorParams, EstimatorWork, UsageRecord};
+use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
+use wearcore::estimator::{Estimator, EstimatorWork, UsageRecord};
+use wearcore::profile::{Profile, ProfileKind};
+use wearcore_cli::setup::{self, LoadOptions};
 use wearcore_cli::wearloop::usage::read_usage;
 use wearcore_tests::fixture;
 
-/// As the firmware (`core/firmware/src/main.rs`).
-const N: usize = 4096;
-const M: usize = 1301;
-const WEAR_Y0: f64 = -0.070;
-const WEAR_DY: f64 = 0.1e-3;
+/// Rails of `onboard.lut`: points at least 0.6 mm apart along the rail, head only (16 mm below
+/// the top: the gauge point is 14 mm down).
+const RAIL_STEP: f64 = 0.6e-3;
+const RAIL_DEPTH: f64 = 16e-3;
+
+/// `fixtures/onboard/onboard.lut` and `onboard.state` from `short.lut` and the CLI's S1002:
+/// the table with its rails thinned to the head every 0.6 mm of arc
+/// ([`wearcore_cli::table::with_coarse_rails`]), and the
+/// state slot (seq 0) of a fresh `Estimator<N>` on it with the S1002 resampled every 1 mm on
+/// the grid `k·1 mm` (`setup::resample_aligned`). Regenerated with `WEARCORE_REGEN_REPLAY=1`
+/// (as the replay, fixtures/onboard/README.md); otherwise the files must equal them byte for
+/// byte.
+#[test]
+fn onboard_fixtures_are_reproducible() {
+    let short = std::fs::read(fixture("onboard/short.lut")).unwrap();
+    let table = wearcore_cli::table::with_coarse_rails(&short, RAIL_STEP, RAIL_DEPTH).unwrap();
+    let t = wearcore::lut::Table::parse(&table).unwrap();
+    for i in 0..t.rails() {
+        assert!(t.rail_points(i).unwrap().len() <= N, "rail {i} exceeds N");
+    }
+    let fine = setup::load_profile(
+        &fixture("profiles/s1002.prw"),
+        Some(wearcore_cli::formats::ProfileKind::Wheel),
+        &LoadOptions::default(),
+    )
+    .unwrap()
+    .profile;
+    let coarse = setup::resample_aligned(&fine, expected::PROFILE_STEP).unwrap();
+    assert!(coarse.len() <= N);
+    let wheel = Profile::<N>::from_slices(ProfileKind::Wheel, coarse.y(), coarse.z()).unwrap();
+    let tb: &'static [u8] = Box::leak(table.clone().into_boxed_slice());
+    let est = Estimator::new(tb, &wheel, expected::params()).unwrap();
+    let mut slot = vec![0u8; 16_384];
+    let n = est.save(0, &mut slot).unwrap();
+    let (lut, st) = (fixture("onboard/onboard.lut"), fixture("onboard/onboard.state"));
+    if std::env::var_os("WEARCORE_REGEN_REPLAY").is_some() {
+        std::fs::write(&lut, &table).unwrap();
+        std::fs::write(&st, &slot[..n]).unwrap();
+    }
+    assert!(std::fs::read(&lut).unwrap() == table, "fixtures/onboard/onboard.lut differs");
+    assert!(std::fs::read(&st).unwrap() == slot[..n], "fixtures/onboard/onboard.state differs");
+    println!(
+        "onboard.lut {} B (rails {:?} points), onboard.state {} B (wheel {} points)",
+        table.len(),
+        (0..t.rails()).map(|i| t.rail_points(i).unwrap().len()).collect::<Vec<_>>(),
+        n,
+        wheel.len()
+    );
+}
 
 /// The firmware embeds the fixture files themselves (not copies).
 #[test]
 fn firmware_embeds_the_fixtures() {
     let read = |p: &str| std::fs::read(fixture(p)).unwrap();
-    assert!(replay::TABLE == read("onboard/short.lut").as_slice());
-    assert!(replay::INITIAL_STATE == read("onboard/initial.state").as_slice());
+    assert!(replay::TABLE == read("onboard/onboard.lut").as_slice());
+    assert!(replay::INITIAL_STATE == read("onboard/onboard.state").as_slice());
     assert!(replay::REPLAY_CSV.as_bytes() == read("onboard/replay.csv").as_slice());
 }
 
@@ -74,28 +124,41 @@ fn firmware_parser_matches_a_std_parse() {
 #[test]
 fn host_replay_digest_equals_the_firmware_constant() {
     std::thread::Builder::new()
-        .stack_size(64 << 20)
+        .stack_size(8 << 20)
         .spawn(|| {
             let (est, seq) = Estimator::<N>::restore(
                 replay::TABLE,
                 replay::INITIAL_STATE,
                 &[],
-                EstimatorParams::default(),
+                expected::params(),
             )
             .unwrap();
             assert_eq!(seq, 0);
             let mut est = Box::new(est);
-            let mut work: Box<EstimatorWork<N, M>> =
-                Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+            let mut work: Box<EstimatorWork<N, M, C, F>> = Box::new(EstimatorWork::empty());
+            work.init(WEAR_Y0, WEAR_DY).unwrap();
+            let m0 = est.measures().unwrap();
             for r in replay::records(replay::REPLAY_CSV) {
                 est.push(&r.unwrap(), &mut work).unwrap();
             }
             let digest = est.profile_digest();
+            let m1 = est.measures().unwrap();
             println!(
-                "host digest = 0x{digest:016x} ({} accepted, {} rejected, {} steps)",
+                "host digest = 0x{digest:016x} ({} accepted, {} rejected, {} steps, max wear {:.4} mm; \
+                 Sd {:.3} -> {:.3} mm, Sh {:.3} -> {:.3} mm, qR {:.3} -> {:.3} mm; size_of \
+                 Estimator<{N}> {} B, EstimatorWork<{N}, {M}, {C}, {F}> {} B)",
                 est.records(),
                 est.rejected(),
-                est.steps()
+                est.steps(),
+                est.max_wear() * 1e3,
+                m0.sd * 1e3,
+                m1.sd * 1e3,
+                m0.sh * 1e3,
+                m1.sh * 1e3,
+                m0.qr * 1e3,
+                m1.qr * 1e3,
+                std::mem::size_of::<Estimator<'static, N>>(),
+                std::mem::size_of::<EstimatorWork<N, M, C, F>>(),
             );
             assert_eq!((est.records(), est.rejected()), expected::EXPECTED_RECORDS);
             assert_eq!(est.steps(), expected::EXPECTED_STEPS);
@@ -105,8 +168,7 @@ fn host_replay_digest_equals_the_firmware_constant() {
                 expected::EXPECTED_DIGEST,
                 "host digest 0x{digest:016x} differs from core/firmware/src/expected.rs: if the \
                  change of the fixtures or of the core's numerics is intended, update the \
-                 constant (and EXPECTED_DIGEST of tests/tests/estimator.rs) and run the firmware \
-                 under QEMU (.ci/run)"
+                 constant and run the firmware under QEMU (.ci/run)"
             );
         })
         .unwrap()

@@ -1,7 +1,10 @@
 //! Firmware harness of wearcore on an emulated Cortex-M4F (QEMU mps2-an386), issue 6 §3.
 //!
-//! Restores `fixtures/onboard/initial.state` on the embedded look-up table
-//! `fixtures/onboard/short.lut` (`wearcore::estimator::Estimator::restore`), replays the
+//! Restores `fixtures/onboard/onboard.state` on the embedded look-up table
+//! `fixtures/onboard/onboard.lut` (`wearcore::estimator::Estimator::restore`) in the onboard
+//! configuration of `expected.rs` (`Estimator<136>` + `EstimatorWork<136, 131, 160, 96>`: a
+//! 1 mm wheel, the rail heads every 0.6 mm of arc, a 1 mm wear grid; static RAM + stack within
+//! the 64 KiB budget of issue 6 §4), replays the
 //! recorded run `fixtures/onboard/replay.csv` (embedded as text, parsed on the target by
 //! `replay.rs`, shared with the host test `tests/tests/firmware.rs`) through
 //! `Estimator::push`, compares the profile digest and the counters with `expected.rs` and exits
@@ -23,7 +26,9 @@ use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::hprintln;
 
-use wearcore::estimator::{Estimator, EstimatorError, EstimatorParams, EstimatorWork, Event};
+use wearcore::estimator::{Estimator, EstimatorError, EstimatorWork, Event};
+
+use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
 
 /// Exit QEMU with `code` (semihosting SYS_EXIT_EXTENDED, 0x20; `debug::exit` only gives 0/1).
 fn exit(code: u32) -> ! {
@@ -77,8 +82,8 @@ fn instructions(t: u64) -> u64 {
 // the distance from the initial SP (`_stack_start`) to the lowest overwritten word.
 
 const PAINT: u32 = 0xDEAD_BEEF;
-/// How far below the entry SP the stack is painted at most (all of the RAM above the statics
-/// on mps2: the estimator's constructors need large stack temporaries).
+/// How far below the entry SP the stack is painted at most (all of the RAM above the statics,
+/// on mps2 and with `memory-budget.x`).
 const PAINT_BYTES: usize = 4 * 1024 * 1024;
 
 extern "C" {
@@ -116,32 +121,19 @@ fn stack_used(low: usize) -> usize {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The estimator and its workspace live in static memory (.bss): `Estimator<4096>` is ≈ 116 KB,
-// `EstimatorWork<4096, 1301>` ≈ 1.41 MB. Their constructors return by value, so they are called
-// in never-inlined functions (their temporaries are on the painted stack) and moved in place.
+// The estimator and its workspace live in static memory. The workspace has a `const`
+// initialiser (`EstimatorWork::empty`), so it is laid out by the linker (no temporary on the
+// stack) and initialised in place (`EstimatorWork::init`). `Estimator::restore` returns by
+// value (≈ 4.8 KB here), so it runs in a never-inlined function (its temporaries are on the
+// painted stack) that moves the result into place.
 
-/// Profile capacity (the wheel of `initial.state` has 2601 points, the table's rails 1279).
-const N: usize = 4096;
-/// Wear-grid bins: −70 mm + 0.1 mm × 1301 (as the CLI and the host tests).
-const M: usize = 1301;
-const WEAR_Y0: f64 = -0.070;
-const WEAR_DY: f64 = 0.1e-3;
-
-struct Static<T>(UnsafeCell<MaybeUninit<T>>);
+struct Static<T>(UnsafeCell<T>);
 // SAFETY: single core, accessed from `harness` only.
 unsafe impl<T> Sync for Static<T> {}
 
-static ESTIMATOR: Static<Estimator<'static, N>> = Static(UnsafeCell::new(MaybeUninit::uninit()));
-static WORK: Static<EstimatorWork<N, M>> = Static(UnsafeCell::new(MaybeUninit::uninit()));
-
-/// `EstimatorWork::new` into the static workspace.
-#[inline(never)]
-fn init_work(p: *mut EstimatorWork<N, M>) -> Result<(), EstimatorError> {
-    let w = EstimatorWork::<N, M>::new(WEAR_Y0, WEAR_DY)?;
-    // SAFETY: `p` points to the static workspace, not referenced anywhere.
-    unsafe { p.write(w) };
-    Ok(())
-}
+static ESTIMATOR: Static<MaybeUninit<Estimator<'static, N>>> =
+    Static(UnsafeCell::new(MaybeUninit::uninit()));
+static WORK: Static<EstimatorWork<N, M, C, F>> = Static(UnsafeCell::new(EstimatorWork::empty()));
 
 /// `Estimator::restore` of the initial state into the static estimator; returns the sequence
 /// number.
@@ -151,9 +143,9 @@ fn init_estimator(p: *mut Estimator<'static, N>) -> Result<u32, EstimatorError> 
         replay::TABLE,
         replay::INITIAL_STATE,
         &[],
-        EstimatorParams::default(),
+        expected::params(),
     )?;
-    // SAFETY: as in `init_work`.
+    // SAFETY: `p` points to the static estimator, not referenced anywhere.
     unsafe { p.write(e) };
     Ok(seq)
 }
@@ -196,11 +188,12 @@ fn harness(low: usize) -> ! {
         N
     );
 
-    let pw = WORK.0.get() as *mut EstimatorWork<N, M>;
+    let pw = WORK.0.get();
     let pe = ESTIMATOR.0.get() as *mut Estimator<'static, N>;
     let t = ticks();
-    if let Err(e) = init_work(pw) {
-        hprintln!("EstimatorWork::new failed: {}", e);
+    // SAFETY: the only reference to the static workspace while it is initialised.
+    if let Err(e) = unsafe { &mut *pw }.init(WEAR_Y0, WEAR_DY) {
+        hprintln!("EstimatorWork::init failed: {}", e);
         exit(3)
     }
     let work_ticks = ticks() - t;
@@ -219,7 +212,7 @@ fn harness(low: usize) -> ! {
     // SAFETY: both statics were written above; these are the only references.
     let (est, work): (
         &'static mut Estimator<'static, N>,
-        &'static mut EstimatorWork<N, M>,
+        &'static mut EstimatorWork<N, M, C, F>,
     ) = unsafe { (&mut *pe, &mut *pw) };
 
     let low = paint_stack();
@@ -280,7 +273,7 @@ fn harness(low: usize) -> ! {
         est.distance_since_step()
     );
     hprintln!(
-        "instructions: EstimatorWork::new {}, Estimator::restore {}",
+        "instructions: EstimatorWork::init {}, Estimator::restore {}",
         instructions(work_ticks),
         instructions(restore_ticks)
     );
@@ -299,18 +292,36 @@ fn harness(low: usize) -> ! {
     );
     hprintln!("instructions replay total: {}", instructions(total));
     hprintln!(
-        "stack peak from the initial SP: replay {} bytes; EstimatorWork::new {} bytes, Estimator::restore {} bytes",
+        "stack peak from the initial SP: replay {} bytes; EstimatorWork::init {} bytes, Estimator::restore {} bytes",
         stack_run,
         stack_work,
         stack_restore
     );
+    // Statics + the deepest stack phase, against the RAM the linker gave the program.
+    let ebss = core::ptr::addr_of_mut!(__ebss) as usize;
+    let top = core::ptr::addr_of_mut!(_stack_start) as usize;
+    let peak = stack_run.max(stack_work).max(stack_restore);
     hprintln!(
-        "size_of: Estimator<{}> {} bytes, EstimatorWork<{}, {}> {} bytes",
+        "RAM: statics {} bytes (0x20000000..__ebss) + peak stack {} bytes = {} bytes; RAM region {} bytes",
+        ebss - 0x2000_0000,
+        peak,
+        ebss - 0x2000_0000 + peak,
+        top - 0x2000_0000
+    );
+    if peak + 256 >= top - ebss {
+        // The paint was overwritten down to the statics: the stack may have run into them.
+        hprintln!("stack reached the statics: overflow");
+        exit(3)
+    }
+    hprintln!(
+        "size_of: Estimator<{}> {} bytes, EstimatorWork<{}, {}, {}, {}> {} bytes",
         N,
         core::mem::size_of::<Estimator<'static, N>>(),
         N,
         M,
-        core::mem::size_of::<EstimatorWork<N, M>>()
+        C,
+        F,
+        core::mem::size_of::<EstimatorWork<N, M, C, F>>()
     );
     let want = expected::EXPECTED_DIGEST;
     hprintln!("digest=0x{:016x} expected=0x{:016x}", digest, want);

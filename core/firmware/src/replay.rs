@@ -13,10 +13,11 @@ use wearcore::estimator::UsageRecord;
 
 /// `fixtures/onboard/replay.csv`.
 pub const REPLAY_CSV: &str = include_str!("../../../fixtures/onboard/replay.csv");
-/// `fixtures/onboard/short.lut` (the CLI-built look-up table).
-pub const TABLE: &[u8] = include_bytes!("../../../fixtures/onboard/short.lut");
-/// `fixtures/onboard/initial.state` (state slot of a fresh estimator on the S1002 wheel).
-pub const INITIAL_STATE: &[u8] = include_bytes!("../../../fixtures/onboard/initial.state");
+/// `fixtures/onboard/onboard.lut` (the CLI-built `short.lut` with its rails every 0.5 mm).
+pub const TABLE: &[u8] = include_bytes!("../../../fixtures/onboard/onboard.lut");
+/// `fixtures/onboard/onboard.state` (state slot of a fresh estimator on the S1002 wheel every
+/// 1 mm).
+pub const INITIAL_STATE: &[u8] = include_bytes!("../../../fixtures/onboard/onboard.state");
 /// The header line of the CSV.
 pub const HEADER: &str = "distance_m,speed_mps,curvature_per_m,cant_m,lubricated";
 
