@@ -293,10 +293,7 @@ pub fn with_coarse_rails(bytes: &[u8], arc_step: f64, depth: f64) -> Result<Vec<
         }
         rails.push((y, z));
     }
-    let rail_points: Vec<RailPoints> = rails
-        .iter()
-        .map(|(y, z)| RailPoints { y, z })
-        .collect();
+    let rail_points: Vec<RailPoints> = rails.iter().map(|(y, z)| RailPoints { y, z }).collect();
     let spec = TableSpec {
         wheelset: t.wheelset(),
         track: t.track(),

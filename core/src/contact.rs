@@ -159,7 +159,9 @@ impl<const N: usize> MountedRail<N> {
     /// place with [`MountedRail::init`] or [`MountedRail::init_from_points`]).
     pub const fn empty() -> Self {
         Self {
-            profile: Profile::empty(crate::profile::ProfileKind::Rail),
+            // (kind set when mounted; `Wheel` is the all-zero value, so a `static` holding an
+            // empty rail needs no initialiser image in flash: it goes to `.bss`)
+            profile: Profile::empty(crate::profile::ProfileKind::Wheel),
             scan_z: [0.0; N],
             scan_inv_h: 0.0,
             z_top: 0.0,
@@ -1520,6 +1522,49 @@ mod tests {
     use crate::profile::ProfileKind;
 
     type P = Profile<1024>;
+
+    /// Mounting in place (`init`, `init_from_points`, over a previously mounted rail) gives
+    /// `new`'s rail bit for bit.
+    #[test]
+    fn in_place_mounting_matches_new() {
+        let mut pts = [(0.0, 0.0); 300];
+        for (i, p) in pts.iter_mut().enumerate() {
+            let y = -0.035 + 0.07 * i as f64 / 299.0;
+            *p = (
+                y,
+                math::sqrt(0.3 * 0.3 - y * y) - 0.3 - 40.0 * y * y * y * y,
+            );
+        }
+        let rail = P::from_points(ProfileKind::Rail, &pts).unwrap();
+        for incl in [0.0, 0.025] {
+            let want = MountedRail::new(&rail, incl, 0.001).unwrap();
+            let mut a = MountedRail::<1024>::empty();
+            a.init(&rail, 0.01, 0.001).unwrap();
+            a.init(&rail, incl, 0.001).unwrap();
+            let mut b = MountedRail::<1024>::empty();
+            b.init_from_points(pts.iter().rev().copied(), incl, 0.001)
+                .unwrap();
+            for m in [&a, &b] {
+                assert_eq!(m.profile().y(), want.profile().y());
+                assert_eq!(m.profile().z(), want.profile().z());
+                assert_eq!(
+                    m.profile().second_derivatives(),
+                    want.profile().second_derivatives()
+                );
+                assert_eq!(m.profile().kind(), ProfileKind::Rail);
+                assert_eq!(m.scan_z, want.scan_z);
+                assert_eq!(
+                    (m.scan_inv_h, m.z_top, m.y_top, m.y_gauge),
+                    (want.scan_inv_h, want.z_top, want.y_top, want.y_gauge)
+                );
+            }
+        }
+        let mut c = MountedRail::<1024>::empty();
+        assert_eq!(
+            c.init_from_points(pts.iter().copied(), f64::NAN, 0.001),
+            Err(ContactError::InvalidParameter)
+        );
+    }
 
     /// Cylindrical wheel on a rail with a circular crown of radius R: a single Hertzian contact
     /// with A = 1/(2 r0), B = 1/(2R). The Winkler solution must reproduce Hertz's approach (its

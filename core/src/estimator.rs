@@ -672,6 +672,190 @@ fn check_params(p: &EstimatorParams) -> Result<(), EstimatorError> {
 /// All wheels on profile 0.
 const WHEEL_MAP: [usize; MAX_WHEELS] = [0; MAX_WHEELS];
 
+/// All-zero parameters of the placeholder [`Estimator::empty`] (invalid: every wear step of a
+/// placeholder fails with `InvalidParams`).
+const ZERO_PARAMS: EstimatorParams = {
+    let material = crate::hertz::Material {
+        shear_modulus: 0.0,
+        poisson: 0.0,
+    };
+    let map = crate::wear::WearMap {
+        pressure_ratio: 0.0,
+        v_low: 0.0,
+        v_high: 0.0,
+        k: [0.0; 4],
+    };
+    EstimatorParams {
+        step: WearStepParams {
+            depth_limit: 0.0,
+            distance_limit: 0.0,
+            wear_smoothing: 0.0,
+            profile_smoothing: 0.0,
+            material,
+            hardness: 0.0,
+            wear_maps: [map; 3],
+            detection: DetectionParams {
+                grid_step: 0.0,
+                fine_step: 0.0,
+                separation: 0.0,
+                material,
+                hertz_limits: crate::hertz::HertzLimits {
+                    min_curvature_ratio: 0.0,
+                },
+            },
+            symmetric: false,
+            profile_step: 0.0,
+        },
+        classify: ClassifyParams {
+            curvature_scale: 0.0,
+            speed_scale: 0.0,
+            cant_scale: 0.0,
+            lubrication_penalty: 0.0,
+            range_margin: 0.0,
+        },
+    }
+};
+
+/// The fixed fields of a saved state ([`StateOwned`] without the profile points), decoded in
+/// place by [`StateSeed`].
+struct StateHead {
+    version: u8,
+    table_len: u32,
+    table_crc: u32,
+    kind: ProfileKind,
+    ny: usize,
+    nz: usize,
+    pending: heapless::Vec<f64, MAX_CURVES>,
+    total: heapless::Vec<f64, MAX_CURVES>,
+    distance: f64,
+    l_pred: Option<f64>,
+    max_wear: f64,
+    steps: u32,
+    records: u32,
+    out_of_range: u32,
+    rejected: u32,
+}
+
+/// Decodes the [`StateOwned`] encoding with the profile points written straight into caller
+/// buffers (at most their length, as `heapless::Vec<f64, N>` refuses more than `N`): the same
+/// accepted inputs and values, without the decoded state on the stack.
+struct StateSeed<'b> {
+    y: &'b mut [f64],
+    z: &'b mut [f64],
+}
+
+/// Field names of [`StateOwned`] (postcard encodes a struct as the sequence of its fields).
+const STATE_FIELDS: [&str; 15] = [
+    "version",
+    "table_len",
+    "table_crc",
+    "kind",
+    "y",
+    "z",
+    "pending",
+    "total",
+    "distance",
+    "l_pred",
+    "max_wear",
+    "steps",
+    "records",
+    "out_of_range",
+    "rejected",
+];
+
+impl<'de> serde::de::DeserializeSeed<'de> for StateSeed<'_> {
+    type Value = StateHead;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<StateHead, D::Error> {
+        d.deserialize_struct("StateOwned", &STATE_FIELDS, self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for StateSeed<'_> {
+    type Value = StateHead;
+    fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("an estimator state")
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<StateHead, A::Error> {
+        use serde::de::Error;
+        let short = |i: usize| A::Error::invalid_length(i, &"15 fields");
+        let version = seq.next_element()?.ok_or_else(|| short(0))?;
+        let table_len = seq.next_element()?.ok_or_else(|| short(1))?;
+        let table_crc = seq.next_element()?.ok_or_else(|| short(2))?;
+        let kind = seq.next_element()?.ok_or_else(|| short(3))?;
+        let ny = seq
+            .next_element_seed(PointsSeed(self.y))?
+            .ok_or_else(|| short(4))?;
+        let nz = seq
+            .next_element_seed(PointsSeed(self.z))?
+            .ok_or_else(|| short(5))?;
+        let pending = seq.next_element()?.ok_or_else(|| short(6))?;
+        let total = seq.next_element()?.ok_or_else(|| short(7))?;
+        let distance = seq.next_element()?.ok_or_else(|| short(8))?;
+        let l_pred = seq.next_element()?.ok_or_else(|| short(9))?;
+        let max_wear = seq.next_element()?.ok_or_else(|| short(10))?;
+        let steps = seq.next_element()?.ok_or_else(|| short(11))?;
+        let records = seq.next_element()?.ok_or_else(|| short(12))?;
+        let out_of_range = seq.next_element()?.ok_or_else(|| short(13))?;
+        let rejected = seq.next_element()?.ok_or_else(|| short(14))?;
+        Ok(StateHead {
+            version,
+            table_len,
+            table_crc,
+            kind,
+            ny,
+            nz,
+            pending,
+            total,
+            distance,
+            l_pred,
+            max_wear,
+            steps,
+            records,
+            out_of_range,
+            rejected,
+        })
+    }
+}
+
+/// A sequence of `f64` into a caller buffer; the value is the count.
+struct PointsSeed<'b>(&'b mut [f64]);
+
+impl<'de> serde::de::DeserializeSeed<'de> for PointsSeed<'_> {
+    type Value = usize;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<usize, D::Error> {
+        d.deserialize_seq(self)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for PointsSeed<'_> {
+    type Value = usize;
+    fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("a sequence of profile coordinates")
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<usize, A::Error> {
+        let mut n = 0usize;
+        while let Some(v) = seq.next_element::<f64>()? {
+            let slot = self.0.get_mut(n).ok_or_else(|| {
+                <A::Error as serde::de::Error>::invalid_length(n + 1, &"at most N points")
+            })?;
+            *slot = v;
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+/// Decode one slot payload in place: `Some` only if it is exactly one state (no byte left).
+fn decode_state(payload: &[u8], y: &mut [f64], z: &mut [f64]) -> Option<StateHead> {
+    use serde::de::DeserializeSeed;
+    let mut de = postcard::Deserializer::from_bytes(payload);
+    let head = StateSeed { y, z }.deserialize(&mut de).ok()?;
+    match de.finalize() {
+        Ok([]) => Some(head),
+        _ => None,
+    }
+}
+
 /// The predicted depth-limited distance of a step (module docs, "Step criterion").
 fn predicted(report: &StepReport, depth_limit: f64) -> f64 {
     if report.limited_by_distance && report.max_depth > 0.0 {
@@ -682,6 +866,27 @@ fn predicted(report: &StepReport, depth_limit: f64) -> f64 {
 }
 
 impl<'t, const N: usize> Estimator<'t, N> {
+    /// A placeholder estimator without a table, a profile or valid parameters (`const`: a
+    /// `static` gets it without a temporary on the stack); give it its state in place with
+    /// [`Estimator::restore_into`]. Until then every wear step fails (`InvalidParams`).
+    pub const fn empty() -> Self {
+        Self {
+            bytes: &[],
+            table: Table::empty(),
+            params: ZERO_PARAMS,
+            profile: Profile::empty(ProfileKind::Wheel),
+            pending: [0.0; MAX_CURVES],
+            total: [0.0; MAX_CURVES],
+            distance: 0.0,
+            l_pred: None,
+            max_wear: 0.0,
+            steps: 0,
+            records: 0,
+            out_of_range: 0,
+            rejected: 0,
+        }
+    }
+
     /// A new estimator on the table `table` (parsed and validated here) starting from `profile`
     /// (a wheel profile, copied).
     pub fn new(
@@ -784,9 +989,12 @@ impl<'t, const N: usize> Estimator<'t, N> {
         self.accumulate(&w, work, &params)?;
         // A trial step: the update is built and checked in the workspace, not stored (no copy
         // of the profile on the stack).
-        let report =
-            wearstep::trial_step(core::slice::from_mut(&mut self.profile), &params, &mut work.wear)
-                .map_err(EstimatorError::Step)?;
+        let report = wearstep::trial_step(
+            core::slice::from_mut(&mut self.profile),
+            &params,
+            &mut work.wear,
+        )
+        .map_err(EstimatorError::Step)?;
         Ok(predicted(&report, params.depth_limit))
     }
 
@@ -1054,6 +1262,93 @@ impl<'t, const N: usize> Estimator<'t, N> {
             },
             r.seq,
         ))
+    }
+
+    /// [`Estimator::restore`] in place: the newest valid state of the slots `a`, `b` on `table`
+    /// with `params` replaces this estimator's state; returns the sequence number. The same
+    /// slot choice (a slot is valid if its record checks and its payload decodes into exactly
+    /// one state; the newer valid one wins), the same checks, errors and resulting estimator,
+    /// bit for bit, but the state is decoded straight into `work`'s buffers (the profile points)
+    /// instead of a decoded copy and a by-value estimator on the stack. On error `self` is
+    /// unchanged.
+    pub fn restore_into<const M: usize, const C: usize, const F: usize>(
+        &mut self,
+        table: &'t [u8],
+        a: &[u8],
+        b: &[u8],
+        params: EstimatorParams,
+        work: &mut EstimatorWork<N, M, C, F>,
+    ) -> Result<u32, EstimatorError> {
+        let bytes = table;
+        let table = parse_table(bytes)?;
+        check_params(&params)?;
+        let (ia, ib) = (state::inspect(a), state::inspect(b));
+        let b_first =
+            matches!((&ia, &ib), (Ok((ha, _)), Ok((hb, _))) if state::is_newer(hb.seq, ha.seq));
+        let order = if b_first { [1, 0] } else { [0, 1] };
+        let (y, z, prof) = work.wear.point_buffers();
+        let mut faults = [state::SlotFault::Decode; 2];
+        let mut found = None;
+        for k in order {
+            let (insp, fault) = match k {
+                0 => (&ia, &mut faults[0]),
+                _ => (&ib, &mut faults[1]),
+            };
+            match insp {
+                Err(f) => *fault = *f,
+                Ok((h, payload)) => match decode_state(payload, &mut y[..], &mut z[..]) {
+                    Some(head) => {
+                        found = Some((h.seq, head));
+                        break;
+                    }
+                    None => *fault = state::SlotFault::Decode,
+                },
+            }
+        }
+        let (seq, s) = found.ok_or(EstimatorError::State(StateError::NoValidSlot {
+            a: faults[0],
+            b: faults[1],
+        }))?;
+        if s.table_len as usize != table.len() || s.table_crc != table.payload_crc() {
+            return Err(EstimatorError::TableMismatch);
+        }
+        let n = table.curves();
+        let good = |v: f64| v.is_finite() && v >= 0.0;
+        let ok = s.version == STATE_VERSION
+            && s.kind == ProfileKind::Wheel
+            && s.pending.len() == n
+            && s.total.len() == n
+            && s.pending.iter().chain(s.total.iter()).all(|v| good(*v))
+            && good(s.distance)
+            && good(s.max_wear)
+            && s.l_pred.is_none_or(|l| l.is_finite() && l > 0.0);
+        if !ok {
+            return Err(EstimatorError::BadState);
+        }
+        let (py, pz) = (y.get(..s.ny).unwrap_or(&[]), z.get(..s.nz).unwrap_or(&[]));
+        prof.fill_from_slices(s.kind, py, pz)
+            .map_err(|e| EstimatorError::InvalidProfile(Some(e)))?;
+        // (nothing below can fail)
+        self.bytes = bytes;
+        self.table = table;
+        self.params = params;
+        self.profile.copy_from(prof);
+        self.pending = [0.0; MAX_CURVES];
+        self.total = [0.0; MAX_CURVES];
+        for (o, v) in self.pending.iter_mut().zip(s.pending.iter()) {
+            *o = *v;
+        }
+        for (o, v) in self.total.iter_mut().zip(s.total.iter()) {
+            *o = *v;
+        }
+        self.distance = s.distance;
+        self.l_pred = s.l_pred;
+        self.max_wear = s.max_wear;
+        self.steps = s.steps;
+        self.records = s.records;
+        self.out_of_range = s.out_of_range;
+        self.rejected = s.rejected;
+        Ok(seq)
     }
 }
 

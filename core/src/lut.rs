@@ -931,6 +931,32 @@ impl core::fmt::Debug for Table<'_> {
 }
 
 impl<'a> Table<'a> {
+    /// A table without rails or curves (`const`: a placeholder, e.g. inside a `static`
+    /// estimator that is restored in place later). Its CRCs and length are 0.
+    pub const fn empty() -> Self {
+        Table {
+            payload: &[],
+            payload_offset: 0,
+            header_len: 0,
+            quantisation: Quantisation::F64,
+            wheels: 0,
+            rails: 0,
+            curves: 0,
+            payload_crc: 0,
+            header_crc: 0,
+            wheelset: WheelsetGeometry {
+                flange_back_distance: 0.0,
+                running_circle_offset: 0.0,
+                nominal_radius: 0.0,
+            },
+            track: TrackGeometry {
+                gauge: 0.0,
+                gauge_depth: 0.0,
+                rail_inclination: 0.0,
+            },
+        }
+    }
+
     /// Parses and validates a table: magic, version, header CRC and fields, payload length and
     /// CRC, geometry, every rail point, every curve description and every record.
     pub fn parse(bytes: &'a [u8]) -> Result<Table<'a>, LutError> {

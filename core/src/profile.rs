@@ -610,9 +610,98 @@ fn extreme(v: &[f64], better: impl Fn(f64, f64) -> bool) -> (usize, f64) {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
 
     type P = Profile<512>;
+
+    fn same(a: &P, b: &P) -> bool {
+        a.kind() == b.kind()
+            && a.len() == b.len()
+            && a.y()
+                .iter()
+                .zip(b.y())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+            && a.z()
+                .iter()
+                .zip(b.z())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+            && a.second_derivatives()
+                .iter()
+                .zip(b.second_derivatives())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+            && a.bucket_scale.to_bits() == b.bucket_scale.to_bits()
+            && a.index[..a.len] == b.index[..b.len]
+    }
+
+    /// The in-place initialisers give the by-value constructors' profiles bit for bit, also
+    /// when they overwrite a longer profile; errors leave the profile empty.
+    #[test]
+    fn in_place_initialisers_match_the_constructors() {
+        let base = circle_rail(0.3, 0.03, 200);
+        let mut pts = [(0.0, 0.0); 60];
+        for (i, p) in pts.iter_mut().enumerate() {
+            let y = 0.02 - 0.04 * i as f64 / 59.0; // decreasing: reversed by both
+            *p = (y, 0.001 * math::sin(40.0 * y));
+        }
+        let want = P::from_points(ProfileKind::Wheel, &pts).unwrap();
+        let mut p = base.clone();
+        p.fill_from_points(ProfileKind::Wheel, pts.iter().copied())
+            .unwrap();
+        assert!(same(&p, &want));
+        let (ys, zs): (std::vec::Vec<f64>, std::vec::Vec<f64>) = pts.iter().copied().unzip();
+        let mut q = base.clone();
+        q.fill_from_slices(ProfileKind::Wheel, &ys, &zs).unwrap();
+        assert!(same(
+            &q,
+            &P::from_slices(ProfileKind::Wheel, &ys, &zs).unwrap()
+        ));
+        let mut r = P::empty(ProfileKind::Rail);
+        r.copy_from(&base);
+        assert!(same(&r, &base));
+        r.rotate(0.025, 0.001, -0.002).unwrap();
+        assert!(same(&r, &base.rotated(0.025, 0.001, -0.002).unwrap()));
+        let mut f = P::empty(ProfileKind::Wheel);
+        f.fill_rotated(&base, -0.03, 0.0, 0.0).unwrap();
+        assert!(same(&f, &base.rotated(-0.03, 0.0, 0.0).unwrap()));
+        let (mut y, mut z) = ([0.0; 512], [0.0; 512]);
+        let n = base
+            .resample_range_into(-0.02, 0.021, 0.5e-3, &mut y, &mut z)
+            .unwrap();
+        let rs = base.resampled_range(-0.02, 0.021, 0.5e-3).unwrap();
+        assert_eq!(n, rs.len());
+        assert!(y[..n]
+            .iter()
+            .zip(rs.y())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(z[..n]
+            .iter()
+            .zip(rs.z())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!(
+            base.resample_range_into(-0.02, 0.021, 0.5e-3, &mut y[..10], &mut z[..10]),
+            Err(ProfileError::Capacity {
+                capacity: 10,
+                needed: 83
+            })
+        );
+        // Errors: empty afterwards.
+        let mut e = base.clone();
+        assert_eq!(
+            e.fill_from_slices(ProfileKind::Wheel, &[0.0, 1.0, 1.0, 2.0], &[0.0; 4]),
+            Err(ProfileError::NotMonotone { index: 2 })
+        );
+        assert!(e.is_empty());
+        let mut e = base.clone();
+        assert_eq!(
+            e.fill_from_points(
+                ProfileKind::Wheel,
+                [(0.0, 0.0), (1.0, f64::NAN)].into_iter()
+            ),
+            Err(ProfileError::TooFewPoints { got: 2 })
+        );
+        assert!(e.is_empty() && e.height(0.0).is_none());
+    }
 
     fn circle_rail(radius: f64, half_width: f64, n: usize) -> P {
         // Rail head: circle arc of radius R centred at (0, -R): z = sqrt(R² - y²) - R.

@@ -538,7 +538,7 @@ impl<const M: usize> WearDistribution<M> {
 mod tests {
     extern crate std;
     use super::*;
-    use crate::fastsim::{Bound, Fastsim50, FastsimInput};
+    use crate::fastsim::{Bound, Fastsim, Fastsim50, FastsimError, FastsimInput, FastsimStrips};
     use crate::hertz::{self, HertzLimits, Material};
     use std::boxed::Box;
 
@@ -549,6 +549,113 @@ mod tests {
         let mut fs = Box::new(Fastsim50::new().unwrap());
         fs.solve(&inp, &m).unwrap();
         (fs, inp)
+    }
+
+    /// The streaming FASTSIM + wear kernel equals `Fastsim::solve` + `patch_wear` bit for bit
+    /// (the wear step relies on it: the host's golden results did not change), on random
+    /// creepages, both bounds, zero and tiny loads, a wet map and two grids.
+    #[test]
+    fn streamed_patch_wear_is_bit_identical() {
+        fn check<const NX: usize, const NY: usize>(cases: usize) {
+            let m = Material::default();
+            let mut fs = Box::new(Fastsim::<NX, NY>::new().unwrap());
+            let mut st = Box::new(FastsimStrips::<NX, NY>::new().unwrap());
+            let mut state = 0x5eed_u64;
+            let mut r = || {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+            };
+            for c in 0..cases {
+                let load = match c % 7 {
+                    0 => 0.0,
+                    1 => 1e-3,
+                    _ => 60_000.0 * (1.0 + r()),
+                };
+                let p = hertz::solve(
+                    1.087,
+                    4.0 + 3.0 * r(),
+                    load.max(1.0),
+                    &m,
+                    &HertzLimits::default(),
+                )
+                .unwrap();
+                let mut inp =
+                    FastsimInput::from_hertz(&p, 3e-3 * r(), 3e-3 * r(), 2.0 * r(), 0.4, 30.0);
+                inp.normal_force = load;
+                if c % 3 == 0 {
+                    inp.bound = Bound::Parabolic;
+                }
+                let model = WearModel {
+                    map: if c % 2 == 0 {
+                        WearMap::DRY
+                    } else {
+                        WearMap::jendel(Lubrication::ManMade)
+                    },
+                    hardness: DEFAULT_HARDNESS,
+                };
+                fs.solve(&inp, &m).unwrap();
+                let (mut a, mut b) = (StripWear::<NY>::new(), StripWear::<NY>::new());
+                let va = patch_wear(&*fs, &model, &mut a).unwrap();
+                let vb = streamed_patch_wear(&mut st, &inp, &m, &model, &mut b).unwrap();
+                assert_eq!(va.to_bits(), vb.to_bits(), "case {c}");
+                assert_eq!(a.width.to_bits(), b.width.to_bits());
+                for j in 0..NY {
+                    assert_eq!(a.y[j].to_bits(), b.y[j].to_bits(), "case {c} strip {j}");
+                    assert_eq!(
+                        a.depth_per_passage[j].to_bits(),
+                        b.depth_per_passage[j].to_bits(),
+                        "case {c} strip {j}"
+                    );
+                }
+            }
+            // Errors in the order of the two calls: FASTSIM input first, then the model.
+            let bad = FastsimInput {
+                normal_force: -1.0,
+                ..FastsimInput::from_hertz(
+                    &hertz::solve(1.0, 4.0, 1e4, &m, &HertzLimits::default()).unwrap(),
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.3,
+                    10.0,
+                )
+            };
+            let model = WearModel {
+                map: WearMap::DRY,
+                hardness: -1.0,
+            };
+            let mut out = StripWear::<NY>::new();
+            assert_eq!(
+                streamed_patch_wear(&mut st, &bad, &m, &model, &mut out),
+                Err(PatchWearError::Fastsim(FastsimError::NegativeForce))
+            );
+            let ok = FastsimInput {
+                normal_force: 1e4,
+                ..bad
+            };
+            assert_eq!(
+                streamed_patch_wear(&mut st, &ok, &m, &model, &mut out),
+                Err(PatchWearError::Wear(WearError::InvalidHardness))
+            );
+            let mut empty = FastsimStrips::<NX, NY>::empty();
+            assert_eq!(
+                streamed_patch_wear(
+                    &mut empty,
+                    &ok,
+                    &m,
+                    &WearModel {
+                        hardness: DEFAULT_HARDNESS,
+                        ..model
+                    },
+                    &mut out
+                ),
+                Err(PatchWearError::Fastsim(FastsimError::EmptyGrid))
+            );
+        }
+        check::<50, 50>(60);
+        check::<7, 5>(200);
     }
 
     #[test]

@@ -91,8 +91,8 @@ use crate::mbs::{ContactRecord, CurveSamples, WheelRecord};
 use crate::profile::{Profile, ProfileError};
 use crate::spline::{self, SmoothingWork};
 use crate::wear::{
-    self, ContactOnProfile, Lubrication, PatchLateral, PatchWearError, StripWear,
-    WearDistribution, WearError, WearMap, WearModel,
+    self, ContactOnProfile, Lubrication, PatchLateral, PatchWearError, StripWear, WearDistribution,
+    WearError, WearMap, WearModel,
 };
 use crate::wheelset::{Side, TrackGeometry, WheelsetGeometry};
 
@@ -515,6 +515,12 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
         let mut w = Self::empty();
         w.init(y0, dy)?;
         Ok(w)
+    }
+
+    /// Two `N`-point buffers and the scratch profile, free between steps (lent to the
+    /// estimator's in-place restore).
+    pub(crate) fn point_buffers(&mut self) -> (&mut [f64; N], &mut [f64; N], &mut Profile<N>) {
+        (&mut self.py, &mut self.pz, &mut self.prof)
     }
 
     /// The contact workspace (lent to other contact evaluations between steps, e.g. the
@@ -1160,7 +1166,13 @@ pub fn accumulate_curve<
 
 /// Scale the accumulated wear to one step, smooth it, and update the profiles (module docs).
 /// On error no profile is changed.
-pub fn apply_step<const N: usize, const M: usize, const P: usize, const C: usize, const F: usize>(
+pub fn apply_step<
+    const N: usize,
+    const M: usize,
+    const P: usize,
+    const C: usize,
+    const F: usize,
+>(
     profiles: &mut [Profile<N>],
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,

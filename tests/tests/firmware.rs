@@ -60,17 +60,28 @@ fn onboard_fixtures_are_reproducible() {
     let est = Estimator::new(tb, &wheel, expected::params()).unwrap();
     let mut slot = vec![0u8; 16_384];
     let n = est.save(0, &mut slot).unwrap();
-    let (lut, st) = (fixture("onboard/onboard.lut"), fixture("onboard/onboard.state"));
+    let (lut, st) = (
+        fixture("onboard/onboard.lut"),
+        fixture("onboard/onboard.state"),
+    );
     if std::env::var_os("WEARCORE_REGEN_REPLAY").is_some() {
         std::fs::write(&lut, &table).unwrap();
         std::fs::write(&st, &slot[..n]).unwrap();
     }
-    assert!(std::fs::read(&lut).unwrap() == table, "fixtures/onboard/onboard.lut differs");
-    assert!(std::fs::read(&st).unwrap() == slot[..n], "fixtures/onboard/onboard.state differs");
+    assert!(
+        std::fs::read(&lut).unwrap() == table,
+        "fixtures/onboard/onboard.lut differs"
+    );
+    assert!(
+        std::fs::read(&st).unwrap() == slot[..n],
+        "fixtures/onboard/onboard.state differs"
+    );
     println!(
         "onboard.lut {} B (rails {:?} points), onboard.state {} B (wheel {} points)",
         table.len(),
-        (0..t.rails()).map(|i| t.rail_points(i).unwrap().len()).collect::<Vec<_>>(),
+        (0..t.rails())
+            .map(|i| t.rail_points(i).unwrap().len())
+            .collect::<Vec<_>>(),
         n,
         wheel.len()
     );
@@ -126,17 +137,20 @@ fn host_replay_digest_equals_the_firmware_constant() {
     std::thread::Builder::new()
         .stack_size(8 << 20)
         .spawn(|| {
-            let (est, seq) = Estimator::<N>::restore(
-                replay::TABLE,
-                replay::INITIAL_STATE,
-                &[],
-                expected::params(),
-            )
-            .unwrap();
-            assert_eq!(seq, 0);
-            let mut est = Box::new(est);
+            // As the firmware: const placeholders, initialised in place.
+            let mut est: Box<Estimator<'static, N>> = Box::new(Estimator::empty());
             let mut work: Box<EstimatorWork<N, M, C, F>> = Box::new(EstimatorWork::empty());
             work.init(WEAR_Y0, WEAR_DY).unwrap();
+            let seq = est
+                .restore_into(
+                    replay::TABLE,
+                    replay::INITIAL_STATE,
+                    &[],
+                    expected::params(),
+                    &mut work,
+                )
+                .unwrap();
+            assert_eq!(seq, 0);
             let m0 = est.measures().unwrap();
             for r in replay::records(replay::REPLAY_CSV) {
                 est.push(&r.unwrap(), &mut work).unwrap();
@@ -170,6 +184,103 @@ fn host_replay_digest_equals_the_firmware_constant() {
                  change of the fixtures or of the core's numerics is intended, update the \
                  constant and run the firmware under QEMU (.ci/run)"
             );
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+/// `Estimator::restore_into` (the firmware's in-place restore, its own state decoder) gives
+/// `Estimator::restore`'s estimator bit for bit (the saved state of both is identical byte for
+/// byte, before and after pushing records) and the same errors, slot choice included.
+#[test]
+fn restore_into_equals_restore() {
+    fn check<const K: usize, const W: usize>(table: &'static [u8], slot: &[u8], dy: f64) {
+        let p = expected::params();
+        let (want, seq) = Estimator::<K>::restore(table, slot, &[], p).unwrap();
+        let mut work: Box<EstimatorWork<K, W>> = Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
+        let mut got: Box<Estimator<'static, K>> = Box::new(Estimator::empty());
+        assert_eq!(got.restore_into(table, slot, &[], p, &mut work), Ok(seq));
+        let save = |e: &Estimator<'static, K>| {
+            let mut b = vec![0u8; 100_000];
+            let n = e.save(7, &mut b).unwrap();
+            b.truncate(n);
+            b
+        };
+        assert_eq!(save(&got), save(&want));
+        assert_eq!(
+            got.profile().second_derivatives(),
+            want.profile().second_derivatives()
+        );
+        // Slot choice: a newer record of another state in B wins in both; a newer record in B
+        // that does not decode (valid CRC, wrong payload) falls back to A in both.
+        let mut b = vec![0u8; 100_000];
+        let mut recs = replay::records(replay::REPLAY_CSV);
+        let mut want = Box::new(want);
+        for _ in 0..5 {
+            let _ = want.push(&recs.next().unwrap().unwrap(), &mut work);
+        }
+        let nb = want.save(seq + 1, &mut b).unwrap();
+        let (r, s2) = Estimator::<K>::restore(table, slot, &b[..nb], p).unwrap();
+        assert_eq!(
+            got.restore_into(table, slot, &b[..nb], p, &mut work),
+            Ok(s2)
+        );
+        assert_eq!(save(&got), save(&r));
+        let mut junk = vec![0u8; 64];
+        let nj = wearcore::state::save_bytes(&[1, 2, 3], seq + 2, &mut junk).unwrap();
+        let (r, s3) = Estimator::<K>::restore(table, &junk[..nj], slot, p).unwrap();
+        assert_eq!(
+            got.restore_into(table, &junk[..nj], slot, p, &mut work),
+            Ok(s3)
+        );
+        assert_eq!(save(&got), save(&r));
+        // Errors are the same, and leave the estimator unchanged.
+        let before = save(&got);
+        let torn = &slot[..slot.len() - 3];
+        for (x, y) in [
+            (torn, &[][..]),
+            (&junk[..nj], &[0xFF; 64][..]),
+            (&[][..], &[][..]),
+        ] {
+            let e1 = Estimator::<K>::restore(table, x, y, p)
+                .map(|_| ())
+                .unwrap_err();
+            let e2 = got
+                .restore_into(table, x, y, p, &mut work)
+                .map(|_| ())
+                .unwrap_err();
+            assert_eq!(e1, e2);
+            assert_eq!(save(&got), before);
+        }
+        let other: &'static [u8] = Box::leak(
+            std::fs::read(fixture("onboard/short.lut"))
+                .unwrap()
+                .into_boxed_slice(),
+        );
+        if other != table {
+            let e1 = Estimator::<K>::restore(other, slot, &[], p)
+                .map(|_| ())
+                .unwrap_err();
+            let e2 = got
+                .restore_into(other, slot, &[], p, &mut work)
+                .map(|_| ())
+                .unwrap_err();
+            assert_eq!(e1, e2);
+            assert_eq!(save(&got), before);
+        }
+    }
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(|| {
+            check::<N, M>(replay::TABLE, replay::INITIAL_STATE, WEAR_DY);
+            let t: &'static [u8] = Box::leak(
+                std::fs::read(fixture("onboard/short.lut"))
+                    .unwrap()
+                    .into_boxed_slice(),
+            );
+            let st = std::fs::read(fixture("onboard/initial.state")).unwrap();
+            check::<4096, 1301>(t, &st, 0.1e-3);
         })
         .unwrap()
         .join()

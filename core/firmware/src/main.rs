@@ -19,14 +19,13 @@ mod expected;
 mod replay;
 
 use core::cell::UnsafeCell;
-use core::mem::MaybeUninit;
 use core::sync::atomic::{AtomicU32, Ordering};
 
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::hprintln;
 
-use wearcore::estimator::{Estimator, EstimatorError, EstimatorWork, Event};
+use wearcore::estimator::{Estimator, EstimatorWork, Event};
 
 use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
 
@@ -121,34 +120,17 @@ fn stack_used(low: usize) -> usize {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The estimator and its workspace live in static memory. The workspace has a `const`
-// initialiser (`EstimatorWork::empty`), so it is laid out by the linker (no temporary on the
-// stack) and initialised in place (`EstimatorWork::init`). `Estimator::restore` returns by
-// value (≈ 4.8 KB here), so it runs in a never-inlined function (its temporaries are on the
-// painted stack) that moves the result into place.
+// The estimator and its workspace live in static memory with `const` initialisers
+// (`Estimator::empty`, `EstimatorWork::empty`), so the linker lays them out (no temporary on the
+// stack), and they are initialised in place (`EstimatorWork::init`, `Estimator::restore_into`,
+// which decodes the saved state straight into the workspace's buffers).
 
 struct Static<T>(UnsafeCell<T>);
 // SAFETY: single core, accessed from `harness` only.
 unsafe impl<T> Sync for Static<T> {}
 
-static ESTIMATOR: Static<MaybeUninit<Estimator<'static, N>>> =
-    Static(UnsafeCell::new(MaybeUninit::uninit()));
+static ESTIMATOR: Static<Estimator<'static, N>> = Static(UnsafeCell::new(Estimator::empty()));
 static WORK: Static<EstimatorWork<N, M, C, F>> = Static(UnsafeCell::new(EstimatorWork::empty()));
-
-/// `Estimator::restore` of the initial state into the static estimator; returns the sequence
-/// number.
-#[inline(never)]
-fn init_estimator(p: *mut Estimator<'static, N>) -> Result<u32, EstimatorError> {
-    let (e, seq) = Estimator::<N>::restore(
-        replay::TABLE,
-        replay::INITIAL_STATE,
-        &[],
-        expected::params(),
-    )?;
-    // SAFETY: `p` points to the static estimator, not referenced anywhere.
-    unsafe { p.write(e) };
-    Ok(seq)
-}
 
 #[entry]
 fn main() -> ! {
@@ -188,11 +170,13 @@ fn harness(low: usize) -> ! {
         N
     );
 
-    let pw = WORK.0.get();
-    let pe = ESTIMATOR.0.get() as *mut Estimator<'static, N>;
+    // SAFETY: the statics are used from here only, and these are the only references.
+    let (est, work): (
+        &'static mut Estimator<'static, N>,
+        &'static mut EstimatorWork<N, M, C, F>,
+    ) = unsafe { (&mut *ESTIMATOR.0.get(), &mut *WORK.0.get()) };
     let t = ticks();
-    // SAFETY: the only reference to the static workspace while it is initialised.
-    if let Err(e) = unsafe { &mut *pw }.init(WEAR_Y0, WEAR_DY) {
+    if let Err(e) = work.init(WEAR_Y0, WEAR_DY) {
         hprintln!("EstimatorWork::init failed: {}", e);
         exit(3)
     }
@@ -200,20 +184,21 @@ fn harness(low: usize) -> ! {
     let stack_work = stack_used(low);
     let low = paint_stack();
     let t = ticks();
-    let seq = match init_estimator(pe) {
+    let seq = match est.restore_into(
+        replay::TABLE,
+        replay::INITIAL_STATE,
+        &[],
+        expected::params(),
+        work,
+    ) {
         Ok(s) => s,
         Err(e) => {
-            hprintln!("Estimator::restore failed: {}", e);
+            hprintln!("Estimator::restore_into failed: {}", e);
             exit(3)
         }
     };
     let restore_ticks = ticks() - t;
     let stack_restore = stack_used(low);
-    // SAFETY: both statics were written above; these are the only references.
-    let (est, work): (
-        &'static mut Estimator<'static, N>,
-        &'static mut EstimatorWork<N, M, C, F>,
-    ) = unsafe { (&mut *pe, &mut *pw) };
 
     let low = paint_stack();
     let (mut parse, mut accumulate, mut step, mut reject) = (
@@ -273,7 +258,7 @@ fn harness(low: usize) -> ! {
         est.distance_since_step()
     );
     hprintln!(
-        "instructions: EstimatorWork::init {}, Estimator::restore {}",
+        "instructions: EstimatorWork::init {}, Estimator::restore_into {}",
         instructions(work_ticks),
         instructions(restore_ticks)
     );
@@ -292,7 +277,7 @@ fn harness(low: usize) -> ! {
     );
     hprintln!("instructions replay total: {}", instructions(total));
     hprintln!(
-        "stack peak from the initial SP: replay {} bytes; EstimatorWork::init {} bytes, Estimator::restore {} bytes",
+        "stack peak from the initial SP: replay {} bytes; EstimatorWork::init {} bytes, Estimator::restore_into {} bytes",
         stack_run,
         stack_work,
         stack_restore
