@@ -80,10 +80,14 @@
 //! # Memory, determinism
 //! No heap, no recursion, no panics. The estimator holds the parsed table (a borrow), one
 //! [`Profile<N>`], `2 × MAX_CURVES` distances and counters. The caller owns the scratch
-//! [`EstimatorWork`] (wear-step workspace, mounted rails, a contact workspace for the conicity).
-//! All arithmetic is in a fixed order with [`crate::math`], so host and Cortex-M agree bit for
-//! bit; [`Estimator::save`] / [`Estimator::restore`] (A/B slots of [`crate::state`]) continue a
-//! run bit-identically.
+//! [`EstimatorWork`] (the one-profile wear-step workspace, whose contact workspace also serves
+//! the conicity, and the one lazily mounted rail). All arithmetic is in a fixed order with
+//! [`crate::math`], so host and Cortex-M agree bit for bit; [`Estimator::save`] /
+//! [`Estimator::restore`] (A/B slots of [`crate::state`]) continue a run bit-identically.
+//! For a microcontroller both have `const` placeholders ([`Estimator::empty`],
+//! [`EstimatorWork::empty`]) for `static`s, initialised in place ([`EstimatorWork::init`],
+//! [`Estimator::restore_into`]): no by-value temporary on the stack (docs/onboard.md §5: the
+//! 64 KiB budget).
 
 use serde::{Deserialize, Serialize};
 

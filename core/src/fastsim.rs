@@ -52,7 +52,8 @@
 //! The marching runs strip-interleaved (outer loop over the cell index, inner over strips):
 //! the NY strips are independent recurrences, which keeps the FPU pipelines full. No heap; the
 //! workspace (three `NX × NY` arrays plus `O(NX + NY)` scratch) lives in [`Fastsim`] and is
-//! owned by the caller.
+//! owned by the caller. For wear alone, [`FastsimStrips`] marches the same way without storing
+//! the field (`O(NX + NY)` memory; each element's wear is summed per strip as it is marched).
 
 use crate::hertz::Material;
 use crate::kalker::{self, Coefficients, KalkerError};

@@ -73,12 +73,14 @@
 //! no profile of the caller is changed (all updates are checked before the first is stored).
 //!
 //! # Sizes
-//! [`WearWork`] holds the contact workspace (`ContactWork<1024, 1024>`, ≈ 118 KB), FASTSIM
-//! 50 × 50 (≈ 62 KB), two patch distributions and `2 · MAX_PROFILES` rate arrays of `M` bins,
-//! the smoothing scratch of `M` and `N` points and two `N`-point buffers: roughly
-//! `190 KB + 152·M + 56·N` bytes (700 064 bytes for `N = 4096`, `M = 1301`); see
-//! `core::mem::size_of::<WearWork<N, M>>()`. Box it on the host. No recursion; besides the
-//! workspace the step keeps one or two `Profile<N>` values on the stack.
+//! [`WearWork`] holds the contact workspace (`ContactWork<C, F>`, ≈ `2 (16 C + 42 F)` bytes:
+//! ≈ 118 KB for the default 1024 × 1024), the streaming FASTSIM 50 × 50 (≈ 6 KB), two patch
+//! distributions and `2 · P` rate arrays of `M` bins, one smoothing scratch of `N` points, four
+//! `N`-point buffers and a scratch `Profile<N>` for the in-place profile update: roughly
+//! `2(16C + 42F) + 6 KB + (48 + 16P)·M + 100·N` bytes; see
+//! `core::mem::size_of::<WearWork<N, M, P, C, F>>()`. Box it on the host, or make it a `static`
+//! with [`WearWork::empty`] + [`WearWork::init`]. No recursion; the step keeps no profile on the
+//! stack (the update is built in the workspace).
 
 use crate::contact::{
     ContactError, ContactGeometry, ContactPoint, ContactWork, DetectionParams, MountedRail,
