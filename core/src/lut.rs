@@ -57,7 +57,7 @@ use crate::wheelset::{TrackGeometry, WheelsetGeometry};
 
 /// The eight magic bytes at offset 0.
 pub const MAGIC: [u8; 8] = *b"WCLUT\0\r\n";
-/// The format version written by [`write`] and the only one [`Table::parse`] accepts.
+/// The format version written by [`write()`] and the only one [`Table::parse`] accepts.
 pub const VERSION: u16 = 1;
 /// Bytes of the fixed preamble (magic, version, header length, header CRC).
 pub const PREAMBLE_LEN: usize = 16;
@@ -667,7 +667,7 @@ fn layout(spec: &TableSpec, curves: &[&dyn CurveSamples]) -> Result<Layout, LutE
     })
 }
 
-/// Total bytes of the table [`write`] produces for `spec` and `curves`.
+/// Total bytes of the table [`write()`] produces for `spec` and `curves`.
 pub fn encoded_len(spec: &TableSpec, curves: &[&dyn CurveSamples]) -> Result<usize, LutError> {
     let l = layout(spec, curves)?;
     Ok(PREAMBLE_LEN + l.header_len + l.body.payload_len as usize)
