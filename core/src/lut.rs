@@ -57,7 +57,7 @@ use crate::wheelset::{TrackGeometry, WheelsetGeometry};
 
 /// The eight magic bytes at offset 0.
 pub const MAGIC: [u8; 8] = *b"WCLUT\0\r\n";
-/// The format version written by [`write`] and the only one [`Table::parse`] accepts.
+/// The format version written by [`write()`] and the only one [`Table::parse`] accepts.
 pub const VERSION: u16 = 1;
 /// Bytes of the fixed preamble (magic, version, header length, header CRC).
 pub const PREAMBLE_LEN: usize = 16;
@@ -667,7 +667,7 @@ fn layout(spec: &TableSpec, curves: &[&dyn CurveSamples]) -> Result<Layout, LutE
     })
 }
 
-/// Total bytes of the table [`write`] produces for `spec` and `curves`.
+/// Total bytes of the table [`write()`] produces for `spec` and `curves`.
 pub fn encoded_len(spec: &TableSpec, curves: &[&dyn CurveSamples]) -> Result<usize, LutError> {
     let l = layout(spec, curves)?;
     Ok(PREAMBLE_LEN + l.header_len + l.body.payload_len as usize)
@@ -931,6 +931,32 @@ impl core::fmt::Debug for Table<'_> {
 }
 
 impl<'a> Table<'a> {
+    /// A table without rails or curves (`const`: a placeholder, e.g. inside a `static`
+    /// estimator that is restored in place later). Its CRCs and length are 0.
+    pub const fn empty() -> Self {
+        Table {
+            payload: &[],
+            payload_offset: 0,
+            header_len: 0,
+            quantisation: Quantisation::F64,
+            wheels: 0,
+            rails: 0,
+            curves: 0,
+            payload_crc: 0,
+            header_crc: 0,
+            wheelset: WheelsetGeometry {
+                flange_back_distance: 0.0,
+                running_circle_offset: 0.0,
+                nominal_radius: 0.0,
+            },
+            track: TrackGeometry {
+                gauge: 0.0,
+                gauge_depth: 0.0,
+                rail_inclination: 0.0,
+            },
+        }
+    }
+
     /// Parses and validates a table: magic, version, header CRC and fields, payload length and
     /// CRC, geometry, every rail point, every curve description and every record.
     pub fn parse(bytes: &'a [u8]) -> Result<Table<'a>, LutError> {

@@ -1,13 +1,16 @@
 //! Host side of the firmware harness (docs/onboard.md, issue 6 §3). The firmware
 //! (`core/firmware`, run under QEMU mps2-an386 by `.ci/run`, section "firmware") restores
-//! `fixtures/onboard/initial.state` on `fixtures/onboard/short.lut`, replays
-//! `fixtures/onboard/replay.csv` through `Estimator<4096>` and compares the profile digest with
+//! `fixtures/onboard/onboard.state` on `fixtures/onboard/onboard.lut`, replays
+//! `fixtures/onboard/replay.csv` through the onboard configuration of `expected.rs`
+//! (`Estimator<136>` + `EstimatorWork<136, 131, 160, 96>`, a 1 mm wheel, coarse rails:
+//! the 64 KiB budget of issue 6 §4) and compares the profile digest with
 //! `core/firmware/src/expected.rs`. This test does the same on the build host, independently:
 //! it includes the firmware's parser (`core/firmware/src/replay.rs`) and `expected.rs` verbatim
 //! (`#[path]`), checks the parser against a plain std parse of the same file, runs the replay
 //! through `Estimator` on x86_64 and asserts the digest and counters equal the firmware's
 //! constants. Host and target each compute the digest; equality of both with the constant is
-//! the bit-identity check (libm and plain IEEE arithmetic give the same bits on both).
+//! the bit-identity check (libm and plain IEEE arithmetic give the same bits on both). It also
+//! rebuilds the onboard fixtures from `short.lut` and the S1002 file.
 
 #[allow(dead_code)]
 #[path = "../../core/firmware/src/expected.rs"]
@@ -16,22 +19,80 @@ mod expected;
 #[path = "../../core/firmware/src/replay.rs"]
 mod replay;
 
-use wearcore::estimator::{Estimator, EstimatorParams, EstimatorWork, UsageRecord};
+use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
+use wearcore::estimator::{Estimator, EstimatorWork, UsageRecord};
+use wearcore::profile::{Profile, ProfileKind};
+use wearcore_cli::setup::{self, LoadOptions};
 use wearcore_cli::wearloop::usage::read_usage;
 use wearcore_tests::fixture;
 
-/// As the firmware (`core/firmware/src/main.rs`).
-const N: usize = 4096;
-const M: usize = 1301;
-const WEAR_Y0: f64 = -0.070;
-const WEAR_DY: f64 = 0.1e-3;
+/// Rails of `onboard.lut`: points at least 0.6 mm apart along the rail, head only (16 mm below
+/// the top: the gauge point is 14 mm down).
+const RAIL_STEP: f64 = 0.6e-3;
+const RAIL_DEPTH: f64 = 16e-3;
+
+/// `fixtures/onboard/onboard.lut` and `onboard.state` from `short.lut` and the CLI's S1002:
+/// the table with its rails thinned to the head every 0.6 mm of arc
+/// ([`wearcore_cli::table::with_coarse_rails`]), and the
+/// state slot (seq 0) of a fresh `Estimator<N>` on it with the S1002 resampled every 1 mm on
+/// the grid `k·1 mm` (`setup::resample_aligned`). Regenerated with `WEARCORE_REGEN_REPLAY=1`
+/// (as the replay, fixtures/onboard/README.md); otherwise the files must equal them byte for
+/// byte.
+#[test]
+fn onboard_fixtures_are_reproducible() {
+    let short = std::fs::read(fixture("onboard/short.lut")).unwrap();
+    let table = wearcore_cli::table::with_coarse_rails(&short, RAIL_STEP, RAIL_DEPTH).unwrap();
+    let t = wearcore::lut::Table::parse(&table).unwrap();
+    for i in 0..t.rails() {
+        assert!(t.rail_points(i).unwrap().len() <= N, "rail {i} exceeds N");
+    }
+    let fine = setup::load_profile(
+        &fixture("profiles/s1002.prw"),
+        Some(wearcore_cli::formats::ProfileKind::Wheel),
+        &LoadOptions::default(),
+    )
+    .unwrap()
+    .profile;
+    let coarse = setup::resample_aligned(&fine, expected::PROFILE_STEP).unwrap();
+    assert!(coarse.len() <= N);
+    let wheel = Profile::<N>::from_slices(ProfileKind::Wheel, coarse.y(), coarse.z()).unwrap();
+    let tb: &'static [u8] = Box::leak(table.clone().into_boxed_slice());
+    let est = Estimator::new(tb, &wheel, expected::params()).unwrap();
+    let mut slot = vec![0u8; 16_384];
+    let n = est.save(0, &mut slot).unwrap();
+    let (lut, st) = (
+        fixture("onboard/onboard.lut"),
+        fixture("onboard/onboard.state"),
+    );
+    if std::env::var_os("WEARCORE_REGEN_REPLAY").is_some() {
+        std::fs::write(&lut, &table).unwrap();
+        std::fs::write(&st, &slot[..n]).unwrap();
+    }
+    assert!(
+        std::fs::read(&lut).unwrap() == table,
+        "fixtures/onboard/onboard.lut differs"
+    );
+    assert!(
+        std::fs::read(&st).unwrap() == slot[..n],
+        "fixtures/onboard/onboard.state differs"
+    );
+    println!(
+        "onboard.lut {} B (rails {:?} points), onboard.state {} B (wheel {} points)",
+        table.len(),
+        (0..t.rails())
+            .map(|i| t.rail_points(i).unwrap().len())
+            .collect::<Vec<_>>(),
+        n,
+        wheel.len()
+    );
+}
 
 /// The firmware embeds the fixture files themselves (not copies).
 #[test]
 fn firmware_embeds_the_fixtures() {
     let read = |p: &str| std::fs::read(fixture(p)).unwrap();
-    assert!(replay::TABLE == read("onboard/short.lut").as_slice());
-    assert!(replay::INITIAL_STATE == read("onboard/initial.state").as_slice());
+    assert!(replay::TABLE == read("onboard/onboard.lut").as_slice());
+    assert!(replay::INITIAL_STATE == read("onboard/onboard.state").as_slice());
     assert!(replay::REPLAY_CSV.as_bytes() == read("onboard/replay.csv").as_slice());
 }
 
@@ -74,28 +135,44 @@ fn firmware_parser_matches_a_std_parse() {
 #[test]
 fn host_replay_digest_equals_the_firmware_constant() {
     std::thread::Builder::new()
-        .stack_size(64 << 20)
+        .stack_size(8 << 20)
         .spawn(|| {
-            let (est, seq) = Estimator::<N>::restore(
-                replay::TABLE,
-                replay::INITIAL_STATE,
-                &[],
-                EstimatorParams::default(),
-            )
-            .unwrap();
+            // As the firmware: const placeholders, initialised in place.
+            let mut est: Box<Estimator<'static, N>> = Box::new(Estimator::empty());
+            let mut work: Box<EstimatorWork<N, M, C, F>> = Box::new(EstimatorWork::empty());
+            work.init(WEAR_Y0, WEAR_DY).unwrap();
+            let seq = est
+                .restore_into(
+                    replay::TABLE,
+                    replay::INITIAL_STATE,
+                    &[],
+                    expected::params(),
+                    &mut work,
+                )
+                .unwrap();
             assert_eq!(seq, 0);
-            let mut est = Box::new(est);
-            let mut work: Box<EstimatorWork<N, M>> =
-                Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+            let m0 = est.measures().unwrap();
             for r in replay::records(replay::REPLAY_CSV) {
                 est.push(&r.unwrap(), &mut work).unwrap();
             }
             let digest = est.profile_digest();
+            let m1 = est.measures().unwrap();
             println!(
-                "host digest = 0x{digest:016x} ({} accepted, {} rejected, {} steps)",
+                "host digest = 0x{digest:016x} ({} accepted, {} rejected, {} steps, max wear {:.4} mm; \
+                 Sd {:.3} -> {:.3} mm, Sh {:.3} -> {:.3} mm, qR {:.3} -> {:.3} mm; size_of \
+                 Estimator<{N}> {} B, EstimatorWork<{N}, {M}, {C}, {F}> {} B)",
                 est.records(),
                 est.rejected(),
-                est.steps()
+                est.steps(),
+                est.max_wear() * 1e3,
+                m0.sd * 1e3,
+                m1.sd * 1e3,
+                m0.sh * 1e3,
+                m1.sh * 1e3,
+                m0.qr * 1e3,
+                m1.qr * 1e3,
+                std::mem::size_of::<Estimator<'static, N>>(),
+                std::mem::size_of::<EstimatorWork<N, M, C, F>>(),
             );
             assert_eq!((est.records(), est.rejected()), expected::EXPECTED_RECORDS);
             assert_eq!(est.steps(), expected::EXPECTED_STEPS);
@@ -105,9 +182,105 @@ fn host_replay_digest_equals_the_firmware_constant() {
                 expected::EXPECTED_DIGEST,
                 "host digest 0x{digest:016x} differs from core/firmware/src/expected.rs: if the \
                  change of the fixtures or of the core's numerics is intended, update the \
-                 constant (and EXPECTED_DIGEST of tests/tests/estimator.rs) and run the firmware \
-                 under QEMU (.ci/run)"
+                 constant and run the firmware under QEMU (.ci/run)"
             );
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+/// `Estimator::restore_into` (the firmware's in-place restore, its own state decoder) gives
+/// `Estimator::restore`'s estimator bit for bit (the saved state of both is identical byte for
+/// byte, before and after pushing records) and the same errors, slot choice included.
+#[test]
+fn restore_into_equals_restore() {
+    fn check<const K: usize, const W: usize>(table: &'static [u8], slot: &[u8], dy: f64) {
+        let p = expected::params();
+        let (want, seq) = Estimator::<K>::restore(table, slot, &[], p).unwrap();
+        let mut work: Box<EstimatorWork<K, W>> = Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
+        let mut got: Box<Estimator<'static, K>> = Box::new(Estimator::empty());
+        assert_eq!(got.restore_into(table, slot, &[], p, &mut work), Ok(seq));
+        let save = |e: &Estimator<'static, K>| {
+            let mut b = vec![0u8; 100_000];
+            let n = e.save(7, &mut b).unwrap();
+            b.truncate(n);
+            b
+        };
+        assert_eq!(save(&got), save(&want));
+        assert_eq!(
+            got.profile().second_derivatives(),
+            want.profile().second_derivatives()
+        );
+        // Slot choice: a newer record of another state in B wins in both; a newer record in B
+        // that does not decode (valid CRC, wrong payload) falls back to A in both.
+        let mut b = vec![0u8; 100_000];
+        let mut recs = replay::records(replay::REPLAY_CSV);
+        let mut want = Box::new(want);
+        for _ in 0..5 {
+            let _ = want.push(&recs.next().unwrap().unwrap(), &mut work);
+        }
+        let nb = want.save(seq + 1, &mut b).unwrap();
+        let (r, s2) = Estimator::<K>::restore(table, slot, &b[..nb], p).unwrap();
+        assert_eq!(
+            got.restore_into(table, slot, &b[..nb], p, &mut work),
+            Ok(s2)
+        );
+        assert_eq!(save(&got), save(&r));
+        let mut junk = vec![0u8; 64];
+        let nj = wearcore::state::save_bytes(&[1, 2, 3], seq + 2, &mut junk).unwrap();
+        let (r, s3) = Estimator::<K>::restore(table, &junk[..nj], slot, p).unwrap();
+        assert_eq!(
+            got.restore_into(table, &junk[..nj], slot, p, &mut work),
+            Ok(s3)
+        );
+        assert_eq!(save(&got), save(&r));
+        // Errors are the same, and leave the estimator unchanged.
+        let before = save(&got);
+        let torn = &slot[..slot.len() - 3];
+        for (x, y) in [
+            (torn, &[][..]),
+            (&junk[..nj], &[0xFF; 64][..]),
+            (&[][..], &[][..]),
+        ] {
+            let e1 = Estimator::<K>::restore(table, x, y, p)
+                .map(|_| ())
+                .unwrap_err();
+            let e2 = got
+                .restore_into(table, x, y, p, &mut work)
+                .map(|_| ())
+                .unwrap_err();
+            assert_eq!(e1, e2);
+            assert_eq!(save(&got), before);
+        }
+        let other: &'static [u8] = Box::leak(
+            std::fs::read(fixture("onboard/short.lut"))
+                .unwrap()
+                .into_boxed_slice(),
+        );
+        if other != table {
+            let e1 = Estimator::<K>::restore(other, slot, &[], p)
+                .map(|_| ())
+                .unwrap_err();
+            let e2 = got
+                .restore_into(other, slot, &[], p, &mut work)
+                .map(|_| ())
+                .unwrap_err();
+            assert_eq!(e1, e2);
+            assert_eq!(save(&got), before);
+        }
+    }
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(|| {
+            check::<N, M>(replay::TABLE, replay::INITIAL_STATE, WEAR_DY);
+            let t: &'static [u8] = Box::leak(
+                std::fs::read(fixture("onboard/short.lut"))
+                    .unwrap()
+                    .into_boxed_slice(),
+            );
+            let st = std::fs::read(fixture("onboard/initial.state")).unwrap();
+            check::<4096, 1301>(t, &st, 0.1e-3);
         })
         .unwrap()
         .join()
