@@ -709,6 +709,7 @@ const ZERO_PARAMS: EstimatorParams = {
             },
             symmetric: false,
             profile_step: 0.0,
+            tracking: None,
         },
         classify: ClassifyParams {
             curvature_scale: 0.0,
