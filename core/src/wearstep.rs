@@ -997,7 +997,7 @@ fn detected_flange_share(w: &WheelContacts, angle: f64) -> f64 {
     }
 }
 
-/// Outcome of [`tracked_solve`] for one wheelset sample.
+/// Outcome of [`track`] for one wheelset sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Tracked {
     /// Detection at the stored `eta` already agreed with the stored flange share.
@@ -1008,20 +1008,25 @@ enum Tracked {
     Failed,
 }
 
-/// Contact at the stored `eta`, shifted laterally if needed until the flange patches of the
-/// controlling wheel carry the share of its Winkler load that its flange contacts carried in
-/// the stored sample (module docs, "Flange-contact tracking"). `records = [left, right]`.
-fn tracked_solve<const N: usize, const C: usize, const F: usize>(
+/// Flange-contact tracking of one wheelset sample (module docs): `at` is the contact at the
+/// stored `eta`; if needed it is replaced by the contact at a lateral shift at which the flange
+/// patches of the controlling wheel carry the share of its Winkler load that its flange
+/// contacts carried in the stored sample. `records = [left, right]`.
+// Not inlined: its candidate contacts would otherwise enlarge the frame of every wear step,
+// tracked or not (the onboard stack budget, docs/onboard.md §3).
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn track<const N: usize, const C: usize, const F: usize>(
     geo: &ContactGeometry<'_, N>,
     eta: f64,
     loads: [f64; 2],
     roll: f64,
     records: [&WheelRecord; 2],
     t: &FlangeTracking,
+    at: &mut WheelsetContact,
     work: &mut ContactWork<C, F>,
-) -> Result<(WheelsetContact, Tracked), ContactError> {
+) -> Result<Tracked, ContactError> {
     let angle = t.flange_angle;
-    let at = geo.solve(eta, loads, roll, work)?;
     let stored = records.map(|r| stored_flange_share(r, angle));
     let found = at
         .wheels
@@ -1035,11 +1040,11 @@ fn tracked_solve<const N: usize, const C: usize, const F: usize>(
         usize::from(found[1] > found[0])
     };
     let (Some(&target), Some(&f0)) = (stored.get(k), found.get(k)) else {
-        return Ok((at, Tracked::Kept));
+        return Ok(Tracked::Kept);
     };
     let miss = f0 - target;
     if math::abs(miss) <= t.share_tolerance || (target == 0.0 && f0 == 0.0) {
-        return Ok((at, Tracked::Kept));
+        return Ok(Tracked::Kept);
     }
     // A left flange closes as the wheelset moves left (+y), a right flange as it moves right;
     // move toward the flange if it carries too little.
@@ -1074,7 +1079,7 @@ fn tracked_solve<const N: usize, const C: usize, const F: usize>(
         shift = (2.0 * shift).min(t.max_shift);
     }
     let Some(mut best) = hit else {
-        return Ok((at, Tracked::Failed));
+        return Ok(Tracked::Failed);
     };
     let mut hi = shift;
     while hi - lo > t.tolerance {
@@ -1087,7 +1092,8 @@ fn tracked_solve<const N: usize, const C: usize, const F: usize>(
             lo = mid;
         }
     }
-    Ok((best, Tracked::Shifted))
+    *at = best;
+    Ok(Tracked::Shifted)
 }
 
 /// Check a record and return its stored total normal force.
@@ -1232,23 +1238,28 @@ pub fn accumulate_curve<
                 record_load(&recs[1]).unwrap_or(0.0),
             ];
             let eta = recs[0].eta;
-            let contact = match params.tracking {
-                None => geo.solve(eta, loads, roll, &mut work.contact),
-                Some(t) => {
-                    let pair = [&recs[0], &recs[1]];
-                    tracked_solve(&geo, eta, loads, roll, pair, &t, &mut work.contact).map(
-                        |(c, outcome)| {
-                            match outcome {
-                                Tracked::Kept => {}
-                                Tracked::Shifted => work.tracked += 1,
-                                Tracked::Failed => work.untracked += 1,
-                            }
-                            c
-                        },
-                    )
+            let mut contact = geo
+                .solve(eta, loads, roll, &mut work.contact)
+                .map_err(|e| cerr(s, e))?;
+            if let Some(t) = params.tracking.as_ref() {
+                let pair = [&recs[0], &recs[1]];
+                let outcome = track(
+                    &geo,
+                    eta,
+                    loads,
+                    roll,
+                    pair,
+                    t,
+                    &mut contact,
+                    &mut work.contact,
+                )
+                .map_err(|e| cerr(s, e))?;
+                match outcome {
+                    Tracked::Kept => {}
+                    Tracked::Shifted => work.tracked += 1,
+                    Tracked::Failed => work.untracked += 1,
                 }
             }
-            .map_err(|e| cerr(s, e))?;
             roll = contact.roll;
             for (k, side) in Side::BOTH.into_iter().enumerate() {
                 let j = jl + k;
@@ -2344,8 +2355,18 @@ mod tests {
         .unwrap();
         let mut cw = Box::new(ContactWork::<1024, 1024>::new());
         let t = FlangeTracking::default();
-        let (c, outcome) =
-            tracked_solve(&geo, eta, loads, 0.0, [&rec[0], &rec[1]], &t, &mut cw).unwrap();
+        let mut c = geo.solve(eta, loads, 0.0, &mut cw).unwrap();
+        let outcome = track(
+            &geo,
+            eta,
+            loads,
+            0.0,
+            [&rec[0], &rec[1]],
+            &t,
+            &mut c,
+            &mut cw,
+        )
+        .unwrap();
         (
             rec[0],
             c,
