@@ -218,3 +218,35 @@ fn bad_arguments_are_clear_errors() {
     ]);
     assert!(e.contains("look-up table"), "{e}");
 }
+
+/// A run that fails still leaves its output directory complete up to the failing step: the
+/// summary of the finished steps, the plots and a `run.json` whose `stopped_by` holds the error.
+#[test]
+fn a_failing_run_keeps_its_outputs_and_says_why() {
+    let set = fixture("simsets/short.toml");
+    let dir = tmp("failing");
+    let bad = tmp("bad.lut");
+    let good = std::fs::read(fixture("onboard/short.lut")).unwrap();
+    std::fs::write(&bad, &good[..good.len() / 2]).unwrap();
+    let e = err(&[
+        "run",
+        set.to_str().unwrap(),
+        "--strategy",
+        "first",
+        "--table",
+        bad.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(e.contains("look-up table"), "{e}");
+    let info = json(&dir.join("run.json"));
+    assert_eq!(info["steps"], 0);
+    let why = info["stopped_by"].as_str().unwrap();
+    assert!(
+        why.starts_with("error: ") && why.contains("look-up table"),
+        "{why}"
+    );
+    assert!(dir.join("summary.json").exists() && dir.join("profiles.svg").exists());
+    assert!(dir.join("profiles/step_000.txt").exists());
+}

@@ -300,105 +300,114 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let mut limit_km: Option<f64> = None;
     let mut stopped_by: Option<String> = None;
 
-    while distance < target * (1.0 - 1e-12) {
-        if opts.max_steps.is_some_and(|n| step >= n) {
-            break;
-        }
-        step += 1;
-        let t0 = Instant::now();
-        strategy_drift(opts.strategy, &mut since, &current, &table_metrics);
-        let run_mbs = match (step, &table_bytes) {
-            (_, None) => true,
-            // a table given with --table replaces the first MBS run
-            (1, Some(_)) => false,
-            _ => opts.strategy.needs_mbs(step, &since),
-        };
-        if run_mbs {
-            bar.set_message(format!("step {step}: MBS"));
-            let bytes = ctx
-                .mbs_table(&profile, opts.progress)
-                .with_context(|| format!("step {step}: MBS"))?;
-            let lut = opts.out.join("table.lut");
-            crate::formats::write_bytes(&lut, &bytes)
-                .with_context(|| format!("{}: cannot write", lut.display()))?;
-            table_bytes = Some(bytes);
-            rails_cache = None;
-            mbs_runs += 1;
-            since = SinceMbs::default();
-            at_mbs.clone_from(&rec.accumulated);
-            table_metrics = current.clone();
-        }
-        let bytes = table_bytes
-            .as_deref()
-            .ok_or_else(|| anyhow!("no look-up table"))?;
-        let table = Table::parse(bytes).map_err(|e| anyhow!("look-up table: {e}"))?;
-        if rails_cache.is_none() {
-            rails_cache = Some(table_rails(&table)?);
-        }
-        let rails = rails_cache.as_deref().unwrap_or(&[]);
-        let views: Vec<_> = (0..table.curves()).filter_map(|i| table.curve(i)).collect();
-        let rig = Rig {
-            rails,
-            wheelset: table.wheelset(),
-            track: table.track(),
-        };
-        // The step right after an MBS run re-detects its own profile's samples at their eta;
-        // later (simplified) steps track the flange contacts the samples had.
-        let track = opts.flange_tracking.unwrap_or(ctx.set.step.flange_tracking);
-        let tracking = (!run_mbs && track).then(wearstep::FlangeTracking::default);
-        let step_params = WearStepParams {
-            distance_limit: ctx.params.distance_limit.min(target - distance),
-            tracking,
-            ..ctx.params
-        };
-        let report = wearstep::wear_step(
-            std::slice::from_mut(&mut *profile),
-            &wheel_map,
-            &views,
-            &rig,
-            &step_params,
-            &mut work,
-        )
-        .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
-        let before = (distance, current.sd, current.sh, current.qr);
-        distance += report.distance;
-        current = rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
-        let crossed = limit_km
-            .is_none()
-            .then(|| limit_reached(&set.limits, before, &current, distance))
-            .flatten();
-        if let Some((why, at)) = crossed {
-            limit_km = Some(at * 1e-3);
-            if set.limits.stop {
-                stopped_by = Some(why);
+    // The loop runs in a closure so that a failing step still leaves a complete output
+    // directory: the summary, plots and run.json of every finished step, with the error.
+    let outcome = (|| -> Result<()> {
+        while distance < target * (1.0 - 1e-12) {
+            if opts.max_steps.is_some_and(|n| step >= n) {
                 break;
             }
+            step += 1;
+            let t0 = Instant::now();
+            strategy_drift(opts.strategy, &mut since, &current, &table_metrics);
+            let run_mbs = match (step, &table_bytes) {
+                (_, None) => true,
+                // a table given with --table replaces the first MBS run
+                (1, Some(_)) => false,
+                _ => opts.strategy.needs_mbs(step, &since),
+            };
+            if run_mbs {
+                bar.set_message(format!("step {step}: MBS"));
+                let bytes = ctx
+                    .mbs_table(&profile, opts.progress)
+                    .with_context(|| format!("step {step}: MBS"))?;
+                let lut = opts.out.join("table.lut");
+                crate::formats::write_bytes(&lut, &bytes)
+                    .with_context(|| format!("{}: cannot write", lut.display()))?;
+                table_bytes = Some(bytes);
+                rails_cache = None;
+                mbs_runs += 1;
+                since = SinceMbs::default();
+                at_mbs.clone_from(&rec.accumulated);
+                table_metrics = current.clone();
+            }
+            let bytes = table_bytes
+                .as_deref()
+                .ok_or_else(|| anyhow!("no look-up table"))?;
+            let table = Table::parse(bytes).map_err(|e| anyhow!("look-up table: {e}"))?;
+            if rails_cache.is_none() {
+                rails_cache = Some(table_rails(&table)?);
+            }
+            let rails = rails_cache.as_deref().unwrap_or(&[]);
+            let views: Vec<_> = (0..table.curves()).filter_map(|i| table.curve(i)).collect();
+            let rig = Rig {
+                rails,
+                wheelset: table.wheelset(),
+                track: table.track(),
+            };
+            // The step right after an MBS run re-detects its own profile's samples at their eta;
+            // later (simplified) steps track the flange contacts the samples had.
+            let track = opts.flange_tracking.unwrap_or(ctx.set.step.flange_tracking);
+            let tracking = (!run_mbs && track).then(wearstep::FlangeTracking::default);
+            let step_params = WearStepParams {
+                distance_limit: ctx.params.distance_limit.min(target - distance),
+                tracking,
+                ..ctx.params
+            };
+            let report = wearstep::wear_step(
+                std::slice::from_mut(&mut *profile),
+                &wheel_map,
+                &views,
+                &rig,
+                &step_params,
+                &mut work,
+            )
+            .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
+            let before = (distance, current.sd, current.sh, current.qr);
+            distance += report.distance;
+            current = rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
+            let crossed = limit_km
+                .is_none()
+                .then(|| limit_reached(&set.limits, before, &current, distance))
+                .flatten();
+            if let Some((why, at)) = crossed {
+                limit_km = Some(at * 1e-3);
+                if set.limits.stop {
+                    stopped_by = Some(why);
+                    break;
+                }
+            }
+            since.steps += 1;
+            since.max_depth = rec
+                .accumulated
+                .iter()
+                .zip(&at_mbs)
+                .map(|(a, b)| a - b)
+                .fold(0.0, f64::max);
+            bar.set_position((distance * 1e-3).round() as u64);
+            bar.set_message(format!("step {step}, {mbs_runs} MBS runs"));
         }
-        since.steps += 1;
-        since.max_depth = rec
-            .accumulated
-            .iter()
-            .zip(&at_mbs)
-            .map(|(a, b)| a - b)
-            .fold(0.0, f64::max);
-        bar.set_position((distance * 1e-3).round() as u64);
-        bar.set_message(format!("step {step}, {mbs_runs} MBS runs"));
-    }
+        Ok(())
+    })();
     bar.finish_and_clear();
     let info = RunInfo {
         version: env!("CARGO_PKG_VERSION").into(),
         simset: set_path.display().to_string(),
         strategy: opts.strategy.to_string(),
         target_km: target * 1e-3,
-        steps: step,
+        // the finished steps (a failing step is not one)
+        steps: rec.finished_steps().min(step),
         mbs_runs,
         seconds: started.elapsed().as_secs_f64(),
         distance_km: distance * 1e-3,
-        stopped_by,
+        stopped_by: match &outcome {
+            Err(e) => Some(format!("error: {e:#}")),
+            Ok(()) => stopped_by,
+        },
         limit_km,
     };
     rec.finish(&info)?;
-    Ok(info)
+    outcome.map(|()| info)
 }
 
 /// The first wear limit the step from `before = (distance, sd, sh, qr)` to `now` crossed (only
@@ -418,7 +427,7 @@ fn limit_reached(
             let cmp = if name == "Sh" { ">" } else { "<" };
             let f = if m1 - m0 > 0.0 { -m0 / (m1 - m0) } else { 1.0 };
             let at = d0 + f.clamp(0.0, 1.0) * (distance - d0);
-            return Some((format!("{name} {value:.2} mm {cmp} {limit} mm"), at));
+            return Some((format!("{name} {value:.2} mm {cmp} {limit:.2} mm"), at));
         }
     }
     None
@@ -527,6 +536,11 @@ impl<'a> Recorder<'a> {
     }
 
     /// Writes the summary, `run.json` and the plots.
+    /// Steps recorded so far (step 0, the initial profile, not counted).
+    pub(crate) fn finished_steps(&self) -> u32 {
+        self.rows.len().saturating_sub(1) as u32
+    }
+
     pub(crate) fn finish(self, info: &RunInfo) -> Result<()> {
         output::write_summary(&self.out, &self.rows)?;
         output::write_run_info(&self.out, info)?;
