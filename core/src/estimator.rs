@@ -721,6 +721,43 @@ const ZERO_PARAMS: EstimatorParams = {
     }
 };
 
+/// The decoded state's fields that [`check_state`] checks (both restore paths).
+struct StateCheck<'a> {
+    version: u8,
+    table_len: u32,
+    table_crc: u32,
+    kind: ProfileKind,
+    pending: &'a [f64],
+    total: &'a [f64],
+    distance: f64,
+    max_wear: f64,
+    l_pred: Option<f64>,
+}
+
+/// A decoded state belongs to `table` (length and payload CRC) and is plausible: this format
+/// version, a wheel, one pending and one total distance per curve, all finite and ≥ 0, a positive
+/// predicted step if any.
+fn check_state(table: &Table<'_>, s: StateCheck<'_>) -> Result<(), EstimatorError> {
+    if s.table_len as usize != table.len() || s.table_crc != table.payload_crc() {
+        return Err(EstimatorError::TableMismatch);
+    }
+    let n = table.curves();
+    let good = |v: f64| v.is_finite() && v >= 0.0;
+    let ok = s.version == STATE_VERSION
+        && s.kind == ProfileKind::Wheel
+        && s.pending.len() == n
+        && s.total.len() == n
+        && s.pending.iter().chain(s.total.iter()).all(|v| good(*v))
+        && good(s.distance)
+        && good(s.max_wear)
+        && s.l_pred.is_none_or(|l| l.is_finite() && l > 0.0);
+    if ok {
+        Ok(())
+    } else {
+        Err(EstimatorError::BadState)
+    }
+}
+
 /// The fixed fields of a saved state ([`StateOwned`] without the profile points), decoded in
 /// place by [`StateSeed`].
 struct StateHead {
@@ -1223,22 +1260,20 @@ impl<'t, const N: usize> Estimator<'t, N> {
         check_params(&params)?;
         let r = state::restore::<StateOwned<N>>(a, b).map_err(EstimatorError::State)?;
         let s = &r.value;
-        if s.table_len as usize != table.len() || s.table_crc != table.payload_crc() {
-            return Err(EstimatorError::TableMismatch);
-        }
-        let n = table.curves();
-        let good = |v: f64| v.is_finite() && v >= 0.0;
-        let ok = s.version == STATE_VERSION
-            && s.kind == ProfileKind::Wheel
-            && s.pending.len() == n
-            && s.total.len() == n
-            && s.pending.iter().chain(s.total.iter()).all(|v| good(*v))
-            && good(s.distance)
-            && good(s.max_wear)
-            && s.l_pred.is_none_or(|l| l.is_finite() && l > 0.0);
-        if !ok {
-            return Err(EstimatorError::BadState);
-        }
+        check_state(
+            &table,
+            StateCheck {
+                version: s.version,
+                table_len: s.table_len,
+                table_crc: s.table_crc,
+                kind: s.kind,
+                pending: &s.pending,
+                total: &s.total,
+                distance: s.distance,
+                max_wear: s.max_wear,
+                l_pred: s.l_pred,
+            },
+        )?;
         let profile = Profile::from_slices(s.kind, &s.y, &s.z)
             .map_err(|e| EstimatorError::InvalidProfile(Some(e)))?;
         let mut pending = [0.0; MAX_CURVES];
@@ -1314,22 +1349,20 @@ impl<'t, const N: usize> Estimator<'t, N> {
             a: faults[0],
             b: faults[1],
         }))?;
-        if s.table_len as usize != table.len() || s.table_crc != table.payload_crc() {
-            return Err(EstimatorError::TableMismatch);
-        }
-        let n = table.curves();
-        let good = |v: f64| v.is_finite() && v >= 0.0;
-        let ok = s.version == STATE_VERSION
-            && s.kind == ProfileKind::Wheel
-            && s.pending.len() == n
-            && s.total.len() == n
-            && s.pending.iter().chain(s.total.iter()).all(|v| good(*v))
-            && good(s.distance)
-            && good(s.max_wear)
-            && s.l_pred.is_none_or(|l| l.is_finite() && l > 0.0);
-        if !ok {
-            return Err(EstimatorError::BadState);
-        }
+        check_state(
+            &table,
+            StateCheck {
+                version: s.version,
+                table_len: s.table_len,
+                table_crc: s.table_crc,
+                kind: s.kind,
+                pending: &s.pending,
+                total: &s.total,
+                distance: s.distance,
+                max_wear: s.max_wear,
+                l_pred: s.l_pred,
+            },
+        )?;
         let (py, pz) = (y.get(..s.ny).unwrap_or(&[]), z.get(..s.nz).unwrap_or(&[]));
         prof.fill_from_slices(s.kind, py, pz)
             .map_err(|e| EstimatorError::InvalidProfile(Some(e)))?;
