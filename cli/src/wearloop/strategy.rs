@@ -11,9 +11,11 @@ use anyhow::{bail, Context, Error, Result};
 /// Default tolerance of the adaptive strategy on the rolling-radius difference function \[m\]:
 /// the mean change of Δr(y) over |y| ≤ [`DRIFT_RANGE`] since the table was made
 /// ([`super::metrics::dr_drift`]).
-pub const DEFAULT_DR_TOL: f64 = 0.5e-3;
+pub const DEFAULT_DR_TOL: f64 = 0.25e-3;
 /// Default tolerance of the adaptive strategy on the equivalent conicity (3 mm amplitude).
-pub const DEFAULT_CONICITY_TOL: f64 = 0.05;
+/// Both defaults were chosen on the thesis set (docs/results.md): 0.25 mm / 0.03 gave the
+/// smallest error to classic per MBS run of the strategies tried.
+pub const DEFAULT_CONICITY_TOL: f64 = 0.03;
 /// Lateral range of the Δr comparison \[m\] (the MBS output's eta stays well inside it).
 pub const DRIFT_RANGE: f64 = 8e-3;
 
