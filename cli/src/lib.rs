@@ -5,6 +5,7 @@ pub mod commands;
 pub mod formats;
 pub mod mbs;
 pub mod plot;
+mod progress;
 pub mod setup;
 pub mod sim;
 pub mod simset;

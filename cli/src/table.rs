@@ -12,6 +12,16 @@ use wearcore::mbs::{
 use wearcore::profile::Profile;
 use wearcore::wheelset::{TrackGeometry, WheelsetGeometry};
 
+/// Encodes a table of `spec` and the curves `views` into a new buffer.
+fn encode<S: CurveSamples>(spec: &TableSpec<'_>, views: &[S]) -> Result<Vec<u8>> {
+    let dyns: Vec<&dyn CurveSamples> = views.iter().map(|v| v as &dyn CurveSamples).collect();
+    let n = lut::encoded_len(spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
+    let mut buf = vec![0u8; n];
+    let written = lut::write(&mut buf, spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
+    buf.truncate(written);
+    Ok(buf)
+}
+
 /// Builds a table from rail profiles (as loaded, not mounted: the reader mounts them with
 /// `track.rail_inclination`), the nominal geometry and per curve its description and its
 /// records (sample-major: `records[sample * wheels + wheel]`).
@@ -50,12 +60,7 @@ pub fn build_table<const N: usize>(
             records: r,
         })
         .collect();
-    let dyns: Vec<&dyn CurveSamples> = views.iter().map(|v| v as &dyn CurveSamples).collect();
-    let n = lut::encoded_len(&spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
-    let mut buf = vec![0u8; n];
-    let written = lut::write(&mut buf, &spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
-    buf.truncate(written);
-    Ok(buf)
+    encode(&spec, &views)
 }
 
 /// The samples of one MBS output CSV.
@@ -304,10 +309,5 @@ pub fn with_coarse_rails(bytes: &[u8], arc_step: f64, depth: f64) -> Result<Vec<
     let views: Vec<_> = (0..t.curves())
         .map(|i| t.curve(i).ok_or_else(|| anyhow!("curve {i} missing")))
         .collect::<Result<_>>()?;
-    let dyns: Vec<&dyn CurveSamples> = views.iter().map(|v| v as &dyn CurveSamples).collect();
-    let n = lut::encoded_len(&spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
-    let mut buf = vec![0u8; n];
-    let written = lut::write(&mut buf, &spec, &dyns).map_err(|e| anyhow!("look-up table: {e}"))?;
-    buf.truncate(written);
-    Ok(buf)
+    encode(&spec, &views)
 }

@@ -17,7 +17,6 @@ pub mod builtin;
 pub mod external;
 pub mod mapping;
 
-use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
@@ -159,18 +158,7 @@ pub fn run_all(
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .clamp(1, cases.len().max(1));
-    let bar = if progress && std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new(cases.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} type curves {msg}",
-        )
-        .map_err(|e| anyhow!("progress bar: {e}"))?
-        .progress_chars("=> "),
-    );
+    let bar = crate::progress::bar(progress, cases.len() as u64, "type curves")?;
     let cache = Cache::new(rails.len());
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);

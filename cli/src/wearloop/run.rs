@@ -294,7 +294,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let mut distance = 0.0f64;
     let mut mbs_runs = 0u32;
     let mut step = 0u32;
-    let bar = progress_bar(opts.progress, target)?;
+    let bar = crate::progress::bar(opts.progress, (target * 1e-3).round() as u64, "km")?;
     let wheel_map = [0usize; WHEELS];
     let mut rails_cache: Option<Vec<CliRail>> = None;
     let mut limit_km: Option<f64> = None;
@@ -560,21 +560,4 @@ fn strategy_drift(strategy: Strategy, since: &mut SinceMbs, now: &Metrics, table
         (Some(a), Some(b)) => (a - b).abs(),
         _ => f64::INFINITY,
     };
-}
-
-fn progress_bar(show: bool, target: f64) -> Result<indicatif::ProgressBar> {
-    use std::io::IsTerminal;
-    let bar = if show && std::io::stderr().is_terminal() {
-        indicatif::ProgressBar::new((target * 1e-3).round() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] {pos}/{len} km {msg}",
-        )
-        .map_err(|e| anyhow!("progress bar: {e}"))?
-        .progress_chars("=> "),
-    );
-    Ok(bar)
 }
