@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
         ContactTable::build(&setup.geometry().unwrap(), &ContactTableParams::default()).unwrap();
     let creep = CreepTable::build::<30, 30>(&CreepGrid::default()).unwrap();
     let tables = SimTables {
-        contact: &contact,
+        contact: [&contact; 4],
         creep: &creep,
         material: Material::default(),
     };

@@ -97,21 +97,28 @@ pub struct SimSet {
 pub enum WheelSpec {
     /// One profile for all wheels (`profile = "…"`).
     One(PathBuf),
-    /// One profile per wheel in the order `1L, 1R, 2L, … 4R` (`profiles = [8 paths]`; not yet
-    /// supported by the MBS runners).
+    /// One profile per wheel in the order `1L, 1R, 2L, … 4R` (`profiles = [8 paths]`, or
+    /// `profile` with `per_wheel = true`: the same file eight times). The wear loop wears each
+    /// wheel's profile separately.
     PerWheel(Vec<PathBuf>),
 }
 
 impl WheelSpec {
-    /// The profile of all wheels, or an error for per-wheel profiles.
+    /// The profile of all wheels, or an error for per-wheel profiles (for the parts that wear
+    /// one profile, e.g. the onboard estimator).
     pub fn single(&self) -> Result<&Path> {
         match self {
             WheelSpec::One(p) => Ok(p),
             WheelSpec::PerWheel(_) => bail!(
-                "per-wheel profiles (`profiles = [...]`) are not supported by the MBS runners yet: \
-                 the built-in model uses one wheel profile pair for all wheelsets; use `profile = \"...\"`"
+                "this command wears one profile for all wheels, but the set has per-wheel \
+                 profiles (`profiles = [...]` or `per_wheel = true`); use `profile = \"...\"`"
             ),
         }
+    }
+
+    /// `true` for per-wheel profiles.
+    pub fn is_per_wheel(&self) -> bool {
+        matches!(self, WheelSpec::PerWheel(_))
     }
 }
 
@@ -425,6 +432,8 @@ struct RawSet {
     vehicle: String,
     profile: Option<String>,
     profiles: Option<Vec<String>>,
+    #[serde(default)]
+    per_wheel: bool,
     #[serde(default)]
     rail: Vec<RawRail>,
     #[serde(default)]
@@ -754,6 +763,7 @@ fn parse(text: &str, name: &str, base: &Path, stem: &str) -> Result<SimSet> {
     };
     let mut warnings = Vec::new();
     let wheel = match (&raw.profile, &raw.profiles) {
+        (Some(p), None) if raw.per_wheel => WheelSpec::PerWheel(vec![rel(p); WHEELS]),
         (Some(p), None) => WheelSpec::One(rel(p)),
         (None, Some(v)) => {
             if v.len() != WHEELS {
@@ -862,11 +872,13 @@ fn parse(text: &str, name: &str, base: &Path, stem: &str) -> Result<SimSet> {
         .transpose()?;
     let target_distance = positive(raw.target_distance_km, "target_distance_km")? * 1e3;
     let (mbs, default_seed) = mbs_spec(&raw.mbs, &rel).with_context(|| name.to_string())?;
-    if matches!(mbs, MbsSpec::Builtin(_)) && matches!(wheel, WheelSpec::PerWheel(_)) {
-        bail!(
-            "{name}: per-wheel profiles (`profiles`) are not supported with the built-in MBS, \
-             which uses one wheel profile pair for all wheelsets; use `profile = \"...\"`"
-        );
+    if let (MbsSpec::External(x), WheelSpec::PerWheel(_)) = (&mbs, &wheel) {
+        if x.argv.iter().any(|a| a.contains("{wheel}")) {
+            bail!(
+                "{name}: mbs.command uses {{wheel}}, but the set has per-wheel profiles: pass \
+                 {{wheel_1L}} … {{wheel_4R}} (one file per wheel) instead"
+            );
+        }
     }
     if raw.curve.is_empty() {
         bail!("{name}: no `[[curve]]` type curves");

@@ -57,7 +57,7 @@ fn tables() -> SimTables<'static> {
         (contact, creep)
     });
     SimTables {
-        contact,
+        contact: [contact; 4],
         creep,
         material: Material::default(),
     }

@@ -74,7 +74,7 @@ fn creep_table() -> &'static CreepTable {
 
 fn tables() -> SimTables<'static> {
     SimTables {
-        contact: contact_table(),
+        contact: [contact_table(); 4],
         creep: creep_table(),
         material: Material::default(),
     }

@@ -211,7 +211,8 @@ fn invalid_values_are_errors_naming_the_curve() {
         assert!(e.contains(needle), "{body}: {e}");
         assert!(e.contains("bad") || e.contains("line"), "{body}: {e}");
     }
-    // Per-wheel profiles: accepted with 8 paths, but not with the built-in MBS.
+    // Per-wheel profiles: 8 paths, or `per_wheel = true` with one; an external command must
+    // then pass the per-wheel files, not {wheel}.
     let p = fx("profiles/s1002.prw");
     let eight = vec![format!("\"{p}\""); 8].join(", ");
     let text = h.replace(
@@ -219,11 +220,23 @@ fn invalid_values_are_errors_naming_the_curve() {
         &format!("profiles = [{eight}]"),
     );
     let body = "[[curve]]\nname = \"a\"\nradius = 500\nspeed_kmh = 80\nlength = 100\nweight = 1\n";
-    let e = err(&format!("{text}{body}"));
-    assert!(e.contains("per-wheel") && e.contains("built-in"), "{e}");
-    let ext = format!("{text}[mbs]\nkind = \"external\"\ncommand = \"true {{out}}\"\n{body}");
+    let s = SimSet::from_toml_str(&format!("{text}{body}"), "pw.toml").unwrap();
+    assert!(matches!(&s.wheel, WheelSpec::PerWheel(v) if v.len() == 8));
+    let one = h.replace(
+        &format!("profile = \"{p}\""),
+        &format!("profile = \"{p}\"\nper_wheel = true"),
+    );
+    let s = SimSet::from_toml_str(&format!("{one}{body}"), "pw1.toml").unwrap();
+    assert!(
+        matches!(&s.wheel, WheelSpec::PerWheel(v) if v.len() == 8 && v.iter().all(|q| q.ends_with("s1002.prw")))
+    );
+    let ext = format!("{text}[mbs]\nkind = \"external\"\ncommand = \"true {{wheel_1L}} {{wheel_4R}} {{out}}\"\n{body}");
     let s = SimSet::from_toml_str(&ext, "ext.toml").unwrap();
     assert!(matches!(&s.wheel, WheelSpec::PerWheel(v) if v.len() == 8));
+    let e = err(&format!(
+        "{text}[mbs]\nkind = \"external\"\ncommand = \"true {{wheel}} {{out}}\"\n{body}"
+    ));
+    assert!(e.contains("{wheel_1L}") && e.contains("per-wheel"), "{e}");
     let seven = vec![format!("\"{p}\""); 7].join(", ");
     let e = err(&format!(
         "{}{body}",
@@ -384,7 +397,7 @@ fn run_external(set: &SimSet) -> anyhow::Result<Vec<SampleRecord>> {
     let rails = mbs::load_rails(set)?;
     let wheel = mbs::load_wheel(set)?;
     let case = &set.cases()[0];
-    mbs::run_case(set, case, &wheel, &rails)
+    mbs::run_case(set, case, &[&*wheel], &rails)
 }
 
 #[test]
@@ -651,7 +664,7 @@ fn run_all_keeps_case_order_and_names_the_failing_case() {
     let rails = mbs::load_rails(&s).unwrap();
     let wheel = mbs::load_wheel(&s).unwrap();
     let cases = s.cases();
-    let out = mbs::run_all(&s, &cases, &wheel, &rails, false).unwrap();
+    let out = mbs::run_all(&s, &cases, &[&*wheel], &rails, false).unwrap();
     assert_eq!(out.len(), 5);
     for (i, r) in out.iter().enumerate() {
         // Sample length 2π·0.46 = 2.89 m: rows at 0 and 3 m are two samples.
@@ -662,7 +675,7 @@ fn run_all_keeps_case_order_and_names_the_failing_case() {
     let s = set(&["a", "fail", "c"]);
     let e = format!(
         "{:#}",
-        mbs::run_all(&s, &s.cases(), &wheel, &rails, false).unwrap_err()
+        mbs::run_all(&s, &s.cases(), &[&*wheel], &rails, false).unwrap_err()
     );
     assert!(
         e.contains("type curve 'fail'") && e.contains("cannot run fail"),
@@ -694,7 +707,7 @@ fn builtin_case_matches_a_direct_simulation() {
     let set = SimSet::from_toml_str(&text, "direct.toml").unwrap();
     let rails = mbs::load_rails(&set).unwrap();
     let wheel = mbs::load_wheel(&set).unwrap();
-    let got = mbs::run_case(&set, &set.cases()[0], &wheel, &rails).unwrap();
+    let got = mbs::run_case(&set, &set.cases()[0], &[&*wheel], &rails).unwrap();
 
     let t = TrackArgs {
         rail_canted: false,
@@ -736,7 +749,7 @@ fn builtin_case_matches_a_direct_simulation() {
     )
     .unwrap();
     let tables = SimTables {
-        contact: &contact,
+        contact: [&contact; 4],
         creep: &creep,
         material: wearcore::hertz::Material::default(),
     };

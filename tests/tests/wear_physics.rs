@@ -88,7 +88,7 @@ fn per_wheel(set_path: &Path) -> Vec<(f64, f64)> {
     let set = SimSet::read(set_path).unwrap();
     let prep = Prepared::new(&set).unwrap();
     let wheel = mbs::load_wheel(&set).unwrap();
-    let bytes = prep.mbs_table(&wheel, false).unwrap();
+    let bytes = prep.mbs_table(&[&*wheel], false).unwrap();
     let table = Table::parse(&bytes).unwrap();
     let rails: Vec<CliRail> = (0..table.rails())
         .map(|i| {

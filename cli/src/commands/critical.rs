@@ -80,7 +80,7 @@ pub fn run(a: &CriticalArgs) -> Result<()> {
         .context("contact geometry table")?;
     let creep = CreepTable::build::<30, 30>(&CreepGrid::default()).context("creep-force table")?;
     let tables = SimTables {
-        contact: &contact,
+        contact: [&contact; 4],
         creep: &creep,
         material: Material::default(),
     };

@@ -118,7 +118,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         .context("contact geometry table")?;
     let creep = CreepTable::build::<30, 30>(&CreepGrid::default()).context("creep-force table")?;
     let tables = SimTables {
-        contact: &contact,
+        contact: [&contact; 4],
         creep: &creep,
         material: Material::default(),
     };
@@ -186,8 +186,9 @@ pub fn run_simset(path: &std::path::Path, out: &std::path::Path, progress: bool)
     let set = SimSet::read(path)?;
     let cases = set.cases();
     let rails = crate::mbs::load_rails(&set)?;
-    let wheel = crate::mbs::load_wheel(&set)?;
-    let results = crate::mbs::run_all(&set, &cases, &wheel, &rails, progress)?;
+    let wheels = crate::mbs::load_wheels(&set)?;
+    let refs: Vec<&crate::setup::CliProfile> = wheels.iter().map(|w| &**w).collect();
+    let results = crate::mbs::run_all(&set, &cases, &refs, &rails, progress)?;
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut index = Index {
         simset: set.name.clone(),

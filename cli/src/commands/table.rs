@@ -104,8 +104,9 @@ fn build(a: &BuildArgs) -> Result<()> {
     let prep = crate::wearloop::run::Prepared::new(&set)?;
     let bytes = match &a.from_mbs {
         None => {
-            let wheel = crate::mbs::load_wheel(&set)?;
-            prep.mbs_table(&wheel, !a.quiet)?
+            let wheels = crate::mbs::load_wheels(&set)?;
+            let refs: Vec<&crate::setup::CliProfile> = wheels.iter().map(|w| &**w).collect();
+            prep.mbs_table(&refs, !a.quiet)?
         }
         Some(dir) => {
             let mapping = crate::mbs::mapping::ColumnMapping::identity();

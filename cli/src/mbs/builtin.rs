@@ -32,13 +32,13 @@ pub fn creep_table(choice: CreepGridChoice) -> Result<&'static CreepTable> {
         .map_err(|e| anyhow!("creep-force table: {e}"))
 }
 
-/// The contact-geometry table of `wheel` (both wheels) on `rail` (both rails) with the set's
-/// track dimensions, the vehicle's nominal radius and material (the geometry of
-/// `commands::geometry::Setup`, from in-memory profiles).
+/// The contact-geometry table of the wheel pair `[left, right]` of a wheelset on `rail` (both
+/// rails) with the set's track dimensions, the vehicle's nominal radius and material (the
+/// geometry of `commands::geometry::Setup`, from in-memory profiles).
 pub fn contact_table(
     set: &SimSet,
     opts: &BuiltinMbs,
-    wheel: &CliProfile,
+    [left, right]: [&CliProfile; 2],
     rail: &Rail,
 ) -> Result<ContactTable> {
     let params = VehicleParams::read(&set.vehicle)?;
@@ -53,7 +53,7 @@ pub fn contact_table(
         ..DetectionParams::default()
     };
     let r: &setup::CliRail = &rail.mounted;
-    let geo = ContactGeometry::new([wheel, wheel], [r, r], wheelset, &track, det)
+    let geo = ContactGeometry::new([left, right], [r, r], wheelset, &track, det)
         .map_err(|e| anyhow!("cannot set up the contact problem: {e}"))?;
     let d = ContactTableParams::default();
     let tp = ContactTableParams {
@@ -72,12 +72,12 @@ pub fn contact_table(
     })
 }
 
-/// Runs the built-in model for `case` with a prepared contact table.
+/// Runs the built-in model for `case` with the prepared contact tables of the wheelsets 1…4.
 pub fn run(
     set: &SimSet,
     opts: &BuiltinMbs,
     case: &Case,
-    contact: &ContactTable,
+    contact: [&ContactTable; 4],
 ) -> Result<Vec<SampleRecord>> {
     let mut params = VehicleParams::read(&set.vehicle)?;
     params.friction = case.key.friction;

@@ -2,12 +2,14 @@
 //!
 //! Per case wearcore creates a fresh work directory, writes the current wheel profile there
 //! (`wheel.prw` in the SIMPACK/Manchester convention or `wheel.txt` two-column mm, our profile
-//! frame), substitutes the placeholders in every argument of the command template (split once
+//! frame; with per-wheel profiles one file per wheel, `wheel_1L.prw` … `wheel_4R.prw`), substitutes the placeholders in every argument of the command template (split once
 //! with shell-words rules; **no shell** is run, so a placeholder value never splits or expands),
 //! runs the command in the simulation set's directory with stdout/stderr captured to files,
 //! waits at most the timeout (then kills it) and reads `{out}` through the column mapping.
 //!
-//! Placeholders: `{wheel}` (profile path), `{rail}` (rail file of the case, absolute),
+//! Placeholders: `{wheel}` (profile path of all wheels; an error with per-wheel profiles),
+//! `{wheel_1L}` … `{wheel_4R}` (profile path of one wheel; with one profile for all wheels they
+//! all name `wheel.prw`), `{rail}` (rail file of the case, absolute),
 //! `{inclination}` (rail inclination to apply, rad; 0 for a canted file), `{radius}` (m or
 //! `straight`), `{speed}` (km/h), `{cant}` (mm), `{friction}`, `{length}` (m of circular curve),
 //! `{curve}` (case name), `{out}` (the CSV wearcore reads), `{seed}`, `{irregularity}`
@@ -28,12 +30,20 @@ use wait_timeout::ChildExt;
 use super::Rail;
 use crate::formats::{self, ProfileKind};
 use crate::setup::CliProfile;
-use crate::sim::vehicle::SampleRecord;
+use crate::sim::vehicle::{SampleRecord, WHEEL_NAMES};
 use crate::simset::{Case, ExternalMbs, IrregularitySpec, ProfileFormat, SimSet};
 
 /// The placeholders a command template may use.
-pub const PLACEHOLDERS: [&str; 12] = [
+pub const PLACEHOLDERS: [&str; 20] = [
     "wheel",
+    "wheel_1L",
+    "wheel_1R",
+    "wheel_2L",
+    "wheel_2R",
+    "wheel_3L",
+    "wheel_3R",
+    "wheel_4L",
+    "wheel_4R",
     "rail",
     "inclination",
     "radius",
@@ -78,6 +88,35 @@ pub fn substitute(arg: &str, values: &[(&str, String)]) -> String {
     s
 }
 
+/// The per-wheel profile placeholders, in wheel order.
+const WHEEL_PLACEHOLDERS: [&str; 8] = [
+    "wheel_1L", "wheel_1R", "wheel_2L", "wheel_2R", "wheel_3L", "wheel_3R", "wheel_4L", "wheel_4R",
+];
+
+/// Writes `wheel` as `dir/STEM.prw` or `dir/STEM.txt` (mm, profile frame).
+fn write_wheel(
+    dir: &Path,
+    stem: &str,
+    wheel: &CliProfile,
+    format: ProfileFormat,
+    case: &str,
+) -> Result<PathBuf> {
+    let points: Vec<[f64; 2]> = wheel.points().map(|(y, z)| [y * 1e3, z * 1e3]).collect();
+    let comment = format!("wearcore wheel profile ({stem}) for type curve {case}");
+    Ok(match format {
+        ProfileFormat::Prw => {
+            let p = dir.join(format!("{stem}.prw"));
+            formats::write_simpack(&p, ProfileKind::Wheel, &points, &comment)?;
+            p
+        }
+        ProfileFormat::TwoColumn => {
+            let p = dir.join(format!("{stem}.txt"));
+            formats::write_plain(&p, &points, &comment)?;
+            p
+        }
+    })
+}
+
 static RUN_COUNTER: AtomicUsize = AtomicUsize::new(0);
 
 fn absolute(p: &Path) -> PathBuf {
@@ -100,14 +139,29 @@ fn tail(path: &Path, lines: usize) -> String {
     }
 }
 
-/// Runs the external command for `case` with the wheel profile `wheel` and reads its output.
+/// Runs the external command for `case` with the wheel profiles `wheels` (one for all wheels,
+/// or one per wheel in the order `1L, 1R, … 4R`) and reads its output.
 pub fn run(
     set: &SimSet,
     x: &ExternalMbs,
     case: &Case,
-    wheel: &CliProfile,
+    wheels: &[&CliProfile],
     rail: &Rail,
 ) -> Result<Vec<SampleRecord>> {
+    let per_wheel = match wheels.len() {
+        1 => false,
+        n if n == WHEEL_NAMES.len() => true,
+        n => bail!(
+            "external MBS: {n} wheel profiles given, expected 1 or {}",
+            WHEEL_NAMES.len()
+        ),
+    };
+    if per_wheel && x.argv.iter().any(|a| a.contains("{wheel}")) {
+        bail!(
+            "external MBS: the command uses {{wheel}}, but the set has per-wheel profiles: \
+             pass {{wheel_1L}} … {{wheel_4R}} instead"
+        );
+    }
     let spacing = super::sample_spacing(set)?;
     let n = RUN_COUNTER.fetch_add(1, Ordering::SeqCst);
     let dir = std::env::temp_dir().join(format!(
@@ -117,24 +171,30 @@ pub fn run(
     ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let points: Vec<[f64; 2]> = wheel.points().map(|(y, z)| [y * 1e3, z * 1e3]).collect();
-    let comment = format!("wearcore wheel profile for type curve {}", case.name);
-    let wheel_path = match x.profile_format {
-        ProfileFormat::Prw => {
-            let p = dir.join("wheel.prw");
-            formats::write_simpack(&p, ProfileKind::Wheel, &points, &comment)?;
-            p
-        }
-        ProfileFormat::TwoColumn => {
-            let p = dir.join("wheel.txt");
-            formats::write_plain(&p, &points, &comment)?;
-            p
-        }
-    };
+    let mut paths = Vec::with_capacity(wheels.len());
+    for (i, wheel) in wheels.iter().enumerate() {
+        let stem = if per_wheel {
+            format!("wheel_{}", WHEEL_NAMES[i])
+        } else {
+            "wheel".to_string()
+        };
+        paths.push(write_wheel(
+            &dir,
+            &stem,
+            wheel,
+            x.profile_format,
+            &case.name,
+        )?);
+    }
     let out = dir.join("out.csv");
     let c = &case.curve;
-    let values: Vec<(&str, String)> = vec![
-        ("wheel", wheel_path.display().to_string()),
+    let mut values: Vec<(&str, String)> = Vec::new();
+    for (i, name) in WHEEL_PLACEHOLDERS.iter().enumerate() {
+        let p = if per_wheel { &paths[i] } else { &paths[0] };
+        values.push((name, p.display().to_string()));
+    }
+    values.extend([
+        ("wheel", paths[0].display().to_string()),
         ("rail", absolute(&rail.spec.path).display().to_string()),
         ("inclination", format!("{}", rail.spec.inclination)),
         (
@@ -161,7 +221,7 @@ pub fn run(
                 IrregularitySpec::File(p) => absolute(p).display().to_string(),
             },
         ),
-    ];
+    ]);
     let argv: Vec<String> = x.argv.iter().map(|a| substitute(a, &values)).collect();
     let shown = shell_words::join(&argv);
     let kept = format!("(work directory kept: {})", dir.display());

@@ -27,7 +27,7 @@ use crate::formats::ProfileKind;
 use crate::setup::{self, CliProfile, CliRail, LoadOptions};
 use crate::sim::tables::ContactTable;
 use crate::sim::vehicle::{SampleRecord, WHEEL_NAMES};
-use crate::simset::{Case, MbsSpec, RailSpec, SimSet};
+use crate::simset::{Case, MbsSpec, RailSpec, SimSet, WheelSpec};
 
 /// A rail profile of the set, loaded and mounted.
 #[derive(Debug, Clone)]
@@ -55,10 +55,68 @@ pub fn load_rails(set: &SimSet) -> Result<Vec<Rail>> {
         .collect()
 }
 
-/// Loads the set's wheel profile (one profile for all wheels) as [`setup::load_profile`] does.
+/// Loads the set's wheel profile (one profile for all wheels) as [`setup::load_profile`] does;
+/// an error for a set with per-wheel profiles.
 pub fn load_wheel(set: &SimSet) -> Result<Box<CliProfile>> {
     let p = set.wheel.single()?;
     Ok(setup::load_profile(p, Some(ProfileKind::Wheel), &LoadOptions::default())?.profile)
+}
+
+/// Loads the set's wheel profiles: one for all wheels, or one per wheel in the order
+/// `1L, 1R, … 4R` ([`WHEEL_NAMES`]) for per-wheel sets. Errors name the wheel.
+pub fn load_wheels(set: &SimSet) -> Result<Vec<Box<CliProfile>>> {
+    match &set.wheel {
+        WheelSpec::One(_) => Ok(vec![load_wheel(set)?]),
+        WheelSpec::PerWheel(paths) => paths
+            .iter()
+            .zip(WHEEL_NAMES)
+            .map(|(p, name)| {
+                Ok(
+                    setup::load_profile(p, Some(ProfileKind::Wheel), &LoadOptions::default())
+                        .with_context(|| format!("wheel {name} profile"))?
+                        .profile,
+                )
+            })
+            .collect(),
+    }
+}
+
+/// The wheel pairs of the four wheelsets for `wheels` (1 profile for all wheels, or 8 in wheel
+/// order): the distinct `[left, right]` pairs (equal profiles compared point by point, so a
+/// per-wheel set whose wheels are still alike builds one contact table) and each wheelset's
+/// index into them.
+pub fn wheelset_pairs<'a>(
+    wheels: &[&'a CliProfile],
+) -> Result<(Vec<[&'a CliProfile; 2]>, [usize; 4])> {
+    let pair = |w: usize| -> Result<[&'a CliProfile; 2]> {
+        match wheels.len() {
+            1 => Ok([wheels[0], wheels[0]]),
+            8 => Ok([wheels[2 * w], wheels[2 * w + 1]]),
+            n => bail!(
+                "{n} wheel profiles given, expected 1 or {}",
+                WHEEL_NAMES.len()
+            ),
+        }
+    };
+    let same = |a: &CliProfile, b: &CliProfile| {
+        std::ptr::eq(a, b) || (a.len() == b.len() && a.points().eq(b.points()))
+    };
+    let mut pairs: Vec<[&'a CliProfile; 2]> = Vec::new();
+    let mut of = [0usize; 4];
+    for (w, slot) in of.iter_mut().enumerate() {
+        let p = pair(w)?;
+        *slot = match pairs
+            .iter()
+            .position(|q| same(q[0], p[0]) && same(q[1], p[1]))
+        {
+            Some(i) => i,
+            None => {
+                pairs.push(p);
+                pairs.len() - 1
+            }
+        };
+    }
+    Ok((pairs, of))
 }
 
 /// Running distance per sample \[m\]: the set's `sample_length`, else one wheel revolution
@@ -82,37 +140,44 @@ pub fn curve_info(case: &Case, sample_spacing: f64) -> CurveInfo {
     }
 }
 
-/// Runs the MBS of one case with the wheel profile `wheel` (all wheels) on `rails`
-/// ([`load_rails`]); errors name the case.
+/// Runs the MBS of one case with the wheel profiles `wheels` (one for all wheels, or one per
+/// wheel in the order `1L, 1R, … 4R`) on `rails` ([`load_rails`]); errors name the case.
 pub fn run_case(
     set: &SimSet,
     case: &Case,
-    wheel: &CliProfile,
+    wheels: &[&CliProfile],
     rails: &[Rail],
 ) -> Result<Vec<SampleRecord>> {
-    let cache = Cache::new(rails.len());
-    run_cached(set, case, wheel, rails, &cache)
+    let cache = Cache::new(wheels, rails.len())?;
+    run_cached(set, case, rails, &cache)
 }
 
-/// Per-run shared state: the contact tables per rail (the wheel is the same for all cases).
-struct Cache {
+/// Per-run shared state: the wheels, and the contact tables per rail and distinct wheel pair
+/// (the wheels are the same for all cases), `contact[rail * pairs + pair]`.
+struct Cache<'w> {
+    wheels: Vec<&'w CliProfile>,
+    pairs: Vec<[&'w CliProfile; 2]>,
+    pair_of: [usize; 4],
     contact: Vec<OnceLock<Result<ContactTable, String>>>,
 }
 
-impl Cache {
-    fn new(rails: usize) -> Self {
-        Cache {
-            contact: (0..rails).map(|_| OnceLock::new()).collect(),
-        }
+impl<'w> Cache<'w> {
+    fn new(wheels: &[&'w CliProfile], rails: usize) -> Result<Self> {
+        let (pairs, pair_of) = wheelset_pairs(wheels)?;
+        Ok(Cache {
+            wheels: wheels.to_vec(),
+            contact: (0..rails * pairs.len()).map(|_| OnceLock::new()).collect(),
+            pairs,
+            pair_of,
+        })
     }
 }
 
 fn run_cached(
     set: &SimSet,
     case: &Case,
-    wheel: &CliProfile,
     rails: &[Rail],
-    cache: &Cache,
+    cache: &Cache<'_>,
 ) -> Result<Vec<SampleRecord>> {
     let rail = rails.get(case.rail()).ok_or_else(|| {
         anyhow!(
@@ -122,36 +187,46 @@ fn run_cached(
         )
     });
     let run = || -> Result<Vec<SampleRecord>> {
-        set.wheel.single()?;
         let rail = rail?;
         match &set.mbs {
             MbsSpec::Builtin(b) => {
-                let slot = cache
-                    .contact
-                    .get(case.rail())
-                    .ok_or_else(|| anyhow!("no contact table slot"))?;
-                let table = slot
-                    .get_or_init(|| {
-                        builtin::contact_table(set, b, wheel, rail).map_err(|e| format!("{e:#}"))
+                let np = cache.pairs.len();
+                let table = |w: usize| -> Result<&ContactTable> {
+                    let pair = cache.pair_of[w];
+                    let slot = cache
+                        .contact
+                        .get(case.rail() * np + pair)
+                        .ok_or_else(|| anyhow!("no contact table slot"))?;
+                    slot.get_or_init(|| {
+                        builtin::contact_table(set, b, cache.pairs[pair], rail).map_err(|e| {
+                            if np > 1 {
+                                format!("wheelset {}: {e:#}", w + 1)
+                            } else {
+                                format!("{e:#}")
+                            }
+                        })
                     })
                     .as_ref()
-                    .map_err(|e| anyhow!("{e}"))?;
-                builtin::run(set, b, case, table)
+                    .map_err(|e| anyhow!("{e}"))
+                };
+                let tables = [table(0)?, table(1)?, table(2)?, table(3)?];
+                builtin::run(set, b, case, tables)
             }
-            MbsSpec::External(x) => external::run(set, x, case, wheel, rail),
+            MbsSpec::External(x) => external::run(set, x, case, &cache.wheels, rail),
         }
     };
     run().with_context(|| format!("type curve '{}'", case.name))
 }
 
-/// Runs all `cases` in parallel (results in case order); `progress` shows a progress bar on
+/// Runs all `cases` with the wheel profiles `wheels` (as [`run_case`]) in parallel (results in
+/// case order); `progress` shows a progress bar on
 /// stderr if it is a terminal. After a failure no further case is started; the first failing
 /// case in case order is the error (the queue hands out cases in order, so every case before
 /// it has run).
 pub fn run_all(
     set: &SimSet,
     cases: &[Case],
-    wheel: &CliProfile,
+    wheels: &[&CliProfile],
     rails: &[Rail],
     progress: bool,
 ) -> Result<Vec<Vec<SampleRecord>>> {
@@ -159,7 +234,7 @@ pub fn run_all(
         .map_or(1, |n| n.get())
         .clamp(1, cases.len().max(1));
     let bar = crate::progress::bar(progress, cases.len() as u64, "type curves")?;
-    let cache = Cache::new(rails.len());
+    let cache = Cache::new(wheels, rails.len())?;
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
     let results: Vec<Mutex<Option<Result<Vec<SampleRecord>>>>> =
@@ -173,7 +248,7 @@ pub fn run_all(
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 let Some(case) = cases.get(i) else { break };
                 bar.set_message(case.name.clone());
-                let r = run_cached(set, case, wheel, rails, &cache);
+                let r = run_cached(set, case, rails, &cache);
                 if r.is_err() {
                     failed.store(true, Ordering::SeqCst);
                 }

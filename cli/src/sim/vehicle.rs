@@ -47,7 +47,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
 use wearcore::hertz::Material;
 use wearcore::math;
@@ -385,11 +385,13 @@ impl VehicleParams {
     }
 }
 
-/// Lookup tables and material of a run (one contact table for all wheelsets).
+/// Lookup tables and material of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct SimTables<'a> {
-    /// Contact geometry of the wheel/rail profile pair.
-    pub contact: &'a ContactTable,
+    /// Contact geometry of each wheelset's wheel pair on the rails (wheelsets 1…4; the same
+    /// table four times when all wheels have one profile). The tables must share one lateral
+    /// grid ([`ContactTableParams`]).
+    pub contact: [&'a ContactTable; 4],
     /// Creep forces.
     pub creep: &'a CreepTable,
     /// Elastic material of wheel and rail (Kalker coefficients).
@@ -625,11 +627,18 @@ impl<'a> Vehicle<'a> {
         self.x
     }
 
-    /// Lateral range `(from, to)` of the contact table \[m\].
+    /// Lateral range `(from, to)` common to the wheelsets' contact tables \[m\].
     pub fn contact_grid(&self) -> (f64, f64) {
-        let g = self.tables.contact.params().grid;
-        let n = self.tables.contact.len();
-        (g.from, g.at(n - 1))
+        self.tables
+            .contact
+            .iter()
+            .map(|t| {
+                let g = t.params().grid;
+                (g.from, g.at(t.len().saturating_sub(1)))
+            })
+            .fold((f64::NEG_INFINITY, f64::INFINITY), |(a, b), (f, t)| {
+                (a.max(f), b.min(t))
+            })
     }
 
     /// Static wheel load `m_tot g / 8` \[N\].
@@ -680,13 +689,14 @@ impl<'a> Vehicle<'a> {
     /// yaw `psi` and their rates.
     pub fn wheelset_contact(
         &self,
+        w: usize,
         s: f64,
         y: f64,
         psi: f64,
         dy: f64,
         dpsi: f64,
     ) -> Result<WheelsetResult> {
-        self.wheelset_contact_from(s, y, psi, dy, dpsi, RailState::default(), None)
+        self.wheelset_contact_from(w, s, y, psi, dy, dpsi, RailState::default(), None)
     }
 
     /// [`Self::wheelset_contact`] with the free-rolling iteration started at `hint` =
@@ -694,6 +704,7 @@ impl<'a> Vehicle<'a> {
     #[allow(clippy::too_many_arguments)]
     fn wheelset_contact_from(
         &self,
+        w: usize,
         s: f64,
         y: f64,
         psi: f64,
@@ -710,7 +721,12 @@ impl<'a> Vehicle<'a> {
         let b0 = p.geometry.contact_semi_spacing;
         let dq = au * self.mass_height / (8.0 * b0);
         let y_rel = y - rail.y - self.alignment(s);
-        let state = self.tables.contact.lookup(y_rel);
+        let table = self
+            .tables
+            .contact
+            .get(w)
+            .ok_or_else(|| anyhow!("wheelset {w} does not exist (4 wheelsets)"))?;
+        let state = table.lookup(y_rel);
         // The lateral creepage refers to the nominal track: the rail's lateral velocity is not
         // subtracted (with the light rail body the creep damping 2 f22/(V m_r) would be a mode of
         // ≈ 5000 /s, far beyond the explicit step; docs/simulation.md "Track flexibility").
@@ -1022,6 +1038,7 @@ impl<'a> Vehicle<'a> {
         for w in 0..4 {
             let hint = hints.as_deref().map(|h| h[w]).filter(|h| h.0.is_finite());
             let r = self.wheelset_contact_from(
+                w,
                 s[w],
                 q[2 * w],
                 q[2 * w + 1],

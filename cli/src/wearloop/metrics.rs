@@ -52,8 +52,13 @@ pub struct Track<'a> {
 
 /// Δr(y) of `wheel` (both wheels) on `t` over [`DR_GRID`].
 pub fn delta_r(wheel: &CliProfile, t: &Track<'_>) -> Result<Vec<f64>> {
+    delta_r_pair([wheel, wheel], t)
+}
+
+/// Δr(y) of the wheel pair `[left, right]` on `t` over [`DR_GRID`].
+pub fn delta_r_pair([left, right]: [&CliProfile; 2], t: &Track<'_>) -> Result<Vec<f64>> {
     let geo = ContactGeometry::new(
-        [wheel, wheel],
+        [left, right],
         [t.rail, t.rail],
         t.wheelset,
         &t.track,
@@ -76,16 +81,29 @@ pub fn conicity_of(dr: &[f64]) -> Option<f64> {
         .map(|c| c.tan_gamma_e)
 }
 
-/// All measures of `wheel`. Sd/Sh/qR failures (a profile whose flange lost its shape) are
-/// errors; a conicity that cannot be evaluated is `None`.
+/// All measures of `wheel` (the conicity and Δr with `wheel` on both sides). Sd/Sh/qR
+/// failures (a profile whose flange lost its shape) are errors; a conicity that cannot be
+/// evaluated is `None`.
 pub fn metrics(wheel: &CliProfile, t: &Track<'_>) -> Result<Metrics> {
+    with_delta_r(wheel, delta_r(wheel, t).unwrap_or_default())
+}
+
+/// The measures of the two wheels `[left, right]` of one wheelset: Sd/Sh/qR per wheel, the
+/// conicity and Δr of the pair (the same for both); errors name the side.
+pub fn wheelset_metrics(wheels: [&CliProfile; 2], t: &Track<'_>) -> Result<[Metrics; 2]> {
+    let dr = delta_r_pair(wheels, t).unwrap_or_default();
+    let left = with_delta_r(wheels[0], dr.clone()).map_err(|e| anyhow!("left wheel: {e}"))?;
+    let right = with_delta_r(wheels[1], dr).map_err(|e| anyhow!("right wheel: {e}"))?;
+    Ok([left, right])
+}
+
+fn with_delta_r(wheel: &CliProfile, dr: Vec<f64>) -> Result<Metrics> {
     let m = measures::wheel_measures(
         |y| wheel.height(y).unwrap_or(f64::NAN),
         wheel.y_min(),
         wheel.y_max(),
     )
     .map_err(|e| anyhow!("Sd/Sh/qR: {e}"))?;
-    let dr = delta_r(wheel, t).unwrap_or_default();
     let conicity = if dr.is_empty() {
         None
     } else {

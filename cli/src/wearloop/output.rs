@@ -7,6 +7,12 @@
 //! DIR/wear/step_NNN.csv   the step's wear distribution and the accumulated wear
 //! DIR/profiles.svg, wear.svg, measures.svg   plots
 //! ```
+//!
+//! A run with per-wheel profiles writes that layout once per wheel, in `DIR/wheel_1L` …
+//! `DIR/wheel_4R` (each one a run directory that `compare` reads), and at `DIR` itself
+//! `run.json` (with the list of wheels), the **envelope** summary (per step the extreme over the
+//! wheels: largest wear, worn area and Sh, smallest Sd and qR, largest conicity),
+//! `measures.svg` of the envelope and `wheels.svg` (every wheel's accumulated wear, Sd and qR).
 
 use std::path::{Path, PathBuf};
 
@@ -79,6 +85,100 @@ pub struct RunInfo {
     /// linearly between the last step within it and the first beyond it.
     #[serde(default)]
     pub limit_km: Option<f64>,
+    /// Per-wheel run: the wheels, each with its directory `wheel_NAME` (empty for a run that
+    /// wears one profile for all wheels, and in a wheel's own directory).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wheels: Vec<String>,
+    /// In a wheel directory of a per-wheel run: the wheel (`1L` … `4R`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wheel: Option<String>,
+}
+
+/// The directory of wheel `name` in a per-wheel run directory.
+pub fn wheel_dir(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!("wheel_{name}"))
+}
+
+/// The envelope over the wheels of one step's rows (all of the same step): largest wear, worn
+/// area and Sh, smallest Sd and qR, largest conicity; the step fields from the first row.
+pub fn envelope(rows: &[&StepSummary]) -> Option<StepSummary> {
+    let (first, rest) = rows.split_first()?;
+    let mut e = (*first).clone();
+    for r in rest {
+        e.max_wear_mm = e.max_wear_mm.max(r.max_wear_mm);
+        e.worn_area_mm2 = e.worn_area_mm2.max(r.worn_area_mm2);
+        e.sd_mm = e.sd_mm.min(r.sd_mm);
+        e.sh_mm = e.sh_mm.max(r.sh_mm);
+        e.qr_mm = e.qr_mm.min(r.qr_mm);
+        e.conicity = match (e.conicity, r.conicity) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+    }
+    Some(e)
+}
+
+/// One wheel of [`write_wheel_plots`].
+pub struct WheelPlot<'a> {
+    /// Wheel name (`1L` … `4R`).
+    pub name: &'a str,
+    /// Its summary rows.
+    pub rows: &'a [StepSummary],
+    /// Wear-grid bin centres \[mm\].
+    pub y_mm: &'a [f64],
+    /// Accumulated wear depth at the end \[mm\].
+    pub wear_mm: &'a [f64],
+}
+
+/// `wheels.svg` of a per-wheel run: every wheel's accumulated wear depth at the end, and its
+/// Sd and qR against distance.
+pub fn write_wheel_plots(dir: &Path, title: &str, wheels: &[WheelPlot<'_>]) -> Result<()> {
+    let against = |f: &dyn Fn(&StepSummary) -> f64| -> Vec<Series> {
+        wheels
+            .iter()
+            .map(|w| Series {
+                label: w.name.into(),
+                points: w.rows.iter().map(|r| (r.distance_km, f(r))).collect(),
+            })
+            .collect()
+    };
+    let wear: Vec<Series> = wheels
+        .iter()
+        .map(|w| Series {
+            label: w.name.into(),
+            points: w
+                .y_mm
+                .iter()
+                .copied()
+                .zip(w.wear_mm.iter().copied())
+                .collect(),
+        })
+        .collect();
+    let x = "running distance [km]".to_string();
+    let doc = charts_svg(
+        &format!("{title}: wheels"),
+        &[
+            Chart {
+                xlabel: "lateral position on the wheel y [mm] (flange at y < 0)".into(),
+                ylabel: "accumulated wear depth at the end [mm]".into(),
+                series: wear,
+                markers: false,
+            },
+            Chart {
+                xlabel: x.clone(),
+                ylabel: "Sd [mm]".into(),
+                series: against(&|r| r.sd_mm),
+                markers: true,
+            },
+            Chart {
+                xlabel: x,
+                ylabel: "qR [mm]".into(),
+                series: against(&|r| r.qr_mm),
+                markers: true,
+            },
+        ],
+    );
+    write_svg(&dir.join("wheels.svg"), &doc)
 }
 
 /// Path of the profile of `step` (`ext` = `txt` or `prw`).
@@ -253,7 +353,11 @@ pub fn write_plots(
         }],
     );
     write_svg(&dir.join("wear.svg"), &doc)?;
+    write_measures_plot(dir, title, rows)
+}
 
+/// Writes `measures.svg`: Sd / qR / conicity of `rows` against distance.
+pub fn write_measures_plot(dir: &Path, title: &str, rows: &[StepSummary]) -> Result<()> {
     let series = |f: &dyn Fn(&StepSummary) -> Option<f64>, name: &str| Series {
         label: name.into(),
         points: rows

@@ -14,8 +14,14 @@
 //! 3. measures (Sd, Sh, qR, conicity), outputs of the step (profile, wear, summary rows — written at
 //!    every step, so an interrupted run keeps what it did).
 //!
-//! One profile is worn for all wheels (the mean wear of the wheels; with `symmetric = true` the two
-//! wheels of a wheelset are averaged first), as the built-in MBS runs one profile on all wheelsets.
+//! With `profile = "…"` one profile is worn for all wheels (the mean wear of the wheels, the
+//! source's method; with `symmetric = true` the two wheels of a wheelset are averaged first).
+//! With per-wheel profiles (`profiles = [8 files]`, or `per_wheel = true`) every wheel wears its
+//! own profile: the MBS runs each wheelset on its own wheel pair, the wear step updates eight
+//! profiles (with `symmetric = true` both wheels of a wheelset wear the mean of the two), the
+//! measures are per wheel (conicity per wheelset), the wear limits stop the run at the first
+//! wheel that reaches one, and the adaptive strategy follows the wheelset that drifted most.
+//! The outputs are then per wheel ([`super::output`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,7 +39,7 @@ use super::strategy::{SinceMbs, Strategy, DRIFT_RANGE};
 use crate::mbs::{self, Rail};
 use crate::setup::{self, CliProfile, CliRail, CAPACITY, GAUGE_DEPTH};
 use crate::sim::track::TrackLayout;
-use crate::sim::vehicle::{SampleRecord, VehicleParams};
+use crate::sim::vehicle::{SampleRecord, VehicleParams, WHEEL_NAMES};
 use crate::simset::{Case, SimSet, WearLimits};
 
 /// Bins of the wear grid: −70 mm (the flange back) … +60.1 mm every 0.1 mm.
@@ -165,9 +171,10 @@ impl<'a> Prepared<'a> {
         }
     }
 
-    /// Runs the MBS of every case with `wheel` and builds the look-up table.
-    pub fn mbs_table(&self, wheel: &CliProfile, progress: bool) -> Result<Vec<u8>> {
-        let all = mbs::run_all(self.set, &self.cases, wheel, &self.rails, progress)?;
+    /// Runs the MBS of every case with `wheels` (one profile for all wheels, or one per wheel,
+    /// [`mbs::run_all`]) and builds the look-up table.
+    pub fn mbs_table(&self, wheels: &[&CliProfile], progress: bool) -> Result<Vec<u8>> {
+        let all = mbs::run_all(self.set, &self.cases, wheels, &self.rails, progress)?;
         self.table_from_records(&all)
     }
 
@@ -268,26 +275,34 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let set = SimSet::read(set_path)?;
     let target = opts.distance.unwrap_or(set.target_distance);
     let ctx = Prepared::new(&set)?;
-    let initial = mbs::load_wheel(&set)?;
-    let mut profile = initial.clone();
+    let initial = mbs::load_wheels(&set)?;
+    // one profile for all wheels, or one per wheel (wheel j wears profile j)
+    let mut profiles: Vec<CliProfile> = initial.iter().map(|p| (**p).clone()).collect();
+    let wheel_map: [usize; WHEELS] = if profiles.len() == 1 {
+        [0; WHEELS]
+    } else {
+        core::array::from_fn(|j| j)
+    };
     let track0 = ctx.measure_track();
     let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> =
         Box::new(WearWork::new(WEAR_Y0, WEAR_DY).map_err(|e| anyhow!("wear grid: {e}"))?);
-    let (mut rec, m0) = Recorder::new(
+    let m0 = measure(&profiles, &track0).context("measures of the initial profile")?;
+    let mut outs = Outputs::new(
         &opts.out,
         &set.name,
         &format!("strategy {}", opts.strategy),
         initial,
         track0,
         &work,
+        &m0,
     )?;
-    let mut at_mbs = rec.accumulated.clone();
+    let mut at_mbs = outs.accumulated();
 
     let mut table_bytes: Option<Vec<u8>> = match &opts.table {
         Some(p) => Some(std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?),
         None => None,
     };
-    // measures of the current profile (the recorder computes them once per step)
+    // measures of the current profiles (computed once per step)
     let mut current = m0.clone();
     let mut table_metrics = m0;
     let mut since = SinceMbs::default();
@@ -295,7 +310,6 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
     let mut mbs_runs = 0u32;
     let mut step = 0u32;
     let bar = crate::progress::bar(opts.progress, (target * 1e-3).round() as u64, "km")?;
-    let wheel_map = [0usize; WHEELS];
     let mut rails_cache: Option<Vec<CliRail>> = None;
     let mut limit_km: Option<f64> = None;
     let mut stopped_by: Option<String> = None;
@@ -318,8 +332,9 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             };
             if run_mbs {
                 bar.set_message(format!("step {step}: MBS"));
+                let wheels: Vec<&CliProfile> = profiles.iter().collect();
                 let bytes = ctx
-                    .mbs_table(&profile, opts.progress)
+                    .mbs_table(&wheels, opts.progress)
                     .with_context(|| format!("step {step}: MBS"))?;
                 let lut = opts.out.join("table.lut");
                 crate::formats::write_bytes(&lut, &bytes)
@@ -328,7 +343,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
                 rails_cache = None;
                 mbs_runs += 1;
                 since = SinceMbs::default();
-                at_mbs.clone_from(&rec.accumulated);
+                at_mbs = outs.accumulated();
                 table_metrics = current.clone();
             }
             let bytes = table_bytes
@@ -355,7 +370,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
                 ..ctx.params
             };
             let report = wearstep::wear_step(
-                std::slice::from_mut(&mut *profile),
+                &mut profiles,
                 &wheel_map,
                 &views,
                 &rig,
@@ -363,12 +378,17 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
                 &mut work,
             )
             .map_err(|e| anyhow!("step {step}: wear step: {e}"))?;
-            let before = (distance, current.sd, current.sh, current.qr);
+            let before = current.clone();
+            let d0 = distance;
             distance += report.distance;
-            current = rec.step(step, distance, &profile, &work, &report, run_mbs, t0)?;
+            current = measure(&profiles, &outs.track0)
+                .with_context(|| format!("step {step}: measures of the worn profile"))?;
+            outs.step(
+                step, distance, &profiles, &work, &current, &report, run_mbs, t0,
+            )?;
             let crossed = limit_km
                 .is_none()
-                .then(|| limit_reached(&set.limits, before, &current, distance))
+                .then(|| first_limit(&set.limits, d0, &before, &current, distance))
                 .flatten();
             if let Some((why, at)) = crossed {
                 limit_km = Some(at * 1e-3);
@@ -378,11 +398,11 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
                 }
             }
             since.steps += 1;
-            since.max_depth = rec
-                .accumulated
+            since.max_depth = outs
+                .accumulated()
                 .iter()
                 .zip(&at_mbs)
-                .map(|(a, b)| a - b)
+                .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y))
                 .fold(0.0, f64::max);
             bar.set_position((distance * 1e-3).round() as u64);
             bar.set_message(format!("step {step}, {mbs_runs} MBS runs"));
@@ -396,7 +416,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
         strategy: opts.strategy.to_string(),
         target_km: target * 1e-3,
         // the finished steps (a failing step is not one)
-        steps: rec.finished_steps().min(step),
+        steps: outs.finished_steps().min(step),
         mbs_runs,
         seconds: started.elapsed().as_secs_f64(),
         distance_km: distance * 1e-3,
@@ -405,9 +425,56 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
             Ok(()) => stopped_by,
         },
         limit_km,
+        wheels: Vec::new(),
+        wheel: None,
     };
-    rec.finish(&info)?;
+    let info = outs.finish(info)?;
     outcome.map(|()| info)
+}
+
+/// The measures of the current profiles: one profile on both wheels, or per wheel with the
+/// conicity of each wheelset's pair. Errors name the wheel.
+fn measure(profiles: &[CliProfile], t: &Track<'_>) -> Result<Vec<Metrics>> {
+    if let [one] = profiles {
+        return Ok(vec![metrics::metrics(one, t)?]);
+    }
+    let mut out = Vec::with_capacity(profiles.len());
+    for (w, pair) in profiles.chunks(2).enumerate() {
+        let [l, r] = pair else {
+            bail!("{} wheel profiles: not whole wheelsets", profiles.len());
+        };
+        let m =
+            metrics::wheelset_metrics([l, r], t).with_context(|| format!("wheelset {}", w + 1))?;
+        out.extend(m);
+    }
+    Ok(out)
+}
+
+/// The first wear limit a wheel crossed in the step from `d0` (measures `before`) to
+/// `distance` (measures `now`), the earliest over the wheels, named after the wheel in a
+/// per-wheel run ([`limit_reached`]).
+fn first_limit(
+    limits: &WearLimits,
+    d0: f64,
+    before: &[Metrics],
+    now: &[Metrics],
+    distance: f64,
+) -> Option<(String, f64)> {
+    let per_wheel = now.len() > 1;
+    let mut first: Option<(String, f64)> = None;
+    for (j, (b, n)) in before.iter().zip(now).enumerate() {
+        if let Some((why, at)) = limit_reached(limits, (d0, b.sd, b.sh, b.qr), n, distance) {
+            if first.as_ref().is_none_or(|f| at < f.1) {
+                let why = if per_wheel {
+                    format!("{why} (wheel {})", WHEEL_NAMES[j])
+                } else {
+                    why
+                };
+                first = Some((why, at));
+            }
+        }
+    }
+    first
 }
 
 /// The first wear limit the step from `before = (distance, sd, sh, qr)` to `now` crossed (only
@@ -433,7 +500,158 @@ fn limit_reached(
     None
 }
 
-/// Everything `run` writes per step (module docs): the summary rows, profiles, wear files, plots.
+/// The outputs of a run: one [`Recorder`] at `DIR` (one profile for all wheels), or one per
+/// wheel in `DIR/wheel_NAME` with the envelope summary at `DIR` ([`super::output`]).
+struct Outputs<'a> {
+    out: PathBuf,
+    title: String,
+    recs: Vec<Recorder<'a>>,
+    /// The envelope rows (per-wheel runs).
+    rows: Vec<StepSummary>,
+    track0: Track<'a>,
+}
+
+impl<'a> Outputs<'a> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        out: &Path,
+        set_name: &str,
+        label: &str,
+        initial: Vec<Box<CliProfile>>,
+        track0: Track<'a>,
+        work: &WearWork<CAPACITY, WEAR_BINS>,
+        m0: &[Metrics],
+    ) -> Result<Self> {
+        let title = format!("{set_name}, {label}");
+        if initial.len() == 1 {
+            let [one] = <[Box<CliProfile>; 1]>::try_from(initial)
+                .map_err(|_| anyhow!("one initial profile expected"))?;
+            let rec = Recorder::new(out, set_name, label, one, track0, work, &m0[0])?;
+            return Ok(Outputs {
+                out: out.to_path_buf(),
+                title,
+                recs: vec![rec],
+                rows: Vec::new(),
+                track0,
+            });
+        }
+        std::fs::create_dir_all(out)
+            .with_context(|| format!("{}: cannot create", out.display()))?;
+        let mut recs = Vec::with_capacity(initial.len());
+        for ((p, m), name) in initial.into_iter().zip(m0).zip(WHEEL_NAMES) {
+            let dir = output::wheel_dir(out, name);
+            let l = format!("{label}, wheel {name}");
+            recs.push(Recorder::new(&dir, set_name, &l, p, track0, work, m)?);
+        }
+        let mut o = Outputs {
+            out: out.to_path_buf(),
+            title,
+            recs,
+            rows: Vec::new(),
+            track0,
+        };
+        o.push_envelope()?;
+        Ok(o)
+    }
+
+    fn per_wheel(&self) -> bool {
+        self.recs.len() > 1
+    }
+
+    /// Accumulated wear per profile \[m\].
+    fn accumulated(&self) -> Vec<Vec<f64>> {
+        self.recs.iter().map(|r| r.accumulated.clone()).collect()
+    }
+
+    fn finished_steps(&self) -> u32 {
+        self.recs.first().map_or(0, Recorder::finished_steps)
+    }
+
+    fn push_envelope(&mut self) -> Result<()> {
+        let last: Vec<&StepSummary> = self.recs.iter().filter_map(|r| r.rows.last()).collect();
+        let e = output::envelope(&last).ok_or_else(|| anyhow!("no wheel rows"))?;
+        self.rows.push(e);
+        output::write_summary(&self.out, &self.rows)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        step: u32,
+        distance: f64,
+        profiles: &[CliProfile],
+        work: &WearWork<CAPACITY, WEAR_BINS>,
+        m: &[Metrics],
+        report: &StepReport,
+        mbs_run: bool,
+        started: Instant,
+    ) -> Result<()> {
+        for (p, ((rec, profile), m)) in self.recs.iter_mut().zip(profiles).zip(m).enumerate() {
+            let wear = work
+                .distribution(p)
+                .ok_or_else(|| anyhow!("step {step}: no wear distribution"))?;
+            rec.record(step, distance, profile, wear, m, report, mbs_run, started)?;
+        }
+        if report.undetected > 0 {
+            eprintln!(
+                "warning: step {step}: {} sample wheel(s) without a detected contact",
+                report.undetected
+            );
+        }
+        if self.per_wheel() {
+            self.push_envelope()?;
+        }
+        Ok(())
+    }
+
+    /// Writes every recorder's summary, `run.json` and plots (the wheel directories get the
+    /// wheel's name in `run.json`), and the per-wheel run's top level; returns the top-level
+    /// `run.json`.
+    fn finish(self, mut info: RunInfo) -> Result<RunInfo> {
+        if !self.per_wheel() {
+            for rec in self.recs {
+                rec.finish(&info)?;
+            }
+            return Ok(info);
+        }
+        let mut wheels = Vec::new();
+        for (rec, name) in self.recs.iter().zip(WHEEL_NAMES) {
+            let own = RunInfo {
+                wheel: Some(name.to_string()),
+                ..info.clone()
+            };
+            rec.write(&own)?;
+            wheels.push(name.to_string());
+        }
+        let acc: Vec<Vec<f64>> = self
+            .recs
+            .iter()
+            .map(|r| r.accumulated.iter().map(|d| d * 1e3).collect())
+            .collect();
+        let plots: Vec<output::WheelPlot<'_>> = self
+            .recs
+            .iter()
+            .zip(&acc)
+            .zip(WHEEL_NAMES)
+            .map(|((r, a), n)| output::WheelPlot {
+                name: n,
+                rows: &r.rows,
+                y_mm: &r.y_mm,
+                wear_mm: a,
+            })
+            .collect();
+        output::write_wheel_plots(&self.out, &self.title, &plots)?;
+        info.wheels = wheels;
+        output::write_summary(&self.out, &self.rows)?;
+        output::write_run_info(&self.out, &info)?;
+        let title = format!("{}, envelope over the wheels", self.title);
+        output::write_measures_plot(&self.out, &title, &self.rows)?;
+        Ok(info)
+    }
+}
+
+/// Everything `run` writes per step for one profile (module docs): the summary rows,
+/// profiles, wear files, plots.
 pub(crate) struct Recorder<'a> {
     out: PathBuf,
     set_name: String,
@@ -449,7 +667,7 @@ pub(crate) struct Recorder<'a> {
 }
 
 impl<'a> Recorder<'a> {
-    /// Creates the output directory and writes step 0 (the initial profile); returns its measures.
+    /// Creates the output directory and writes step 0 (the initial profile, its measures `m0`).
     pub(crate) fn new(
         out: &Path,
         set_name: &str,
@@ -457,29 +675,34 @@ impl<'a> Recorder<'a> {
         initial: Box<CliProfile>,
         track0: Track<'a>,
         work: &WearWork<CAPACITY, WEAR_BINS>,
-    ) -> Result<(Self, Metrics)> {
+        m0: &Metrics,
+    ) -> Result<Self> {
         std::fs::create_dir_all(out)
             .with_context(|| format!("{}: cannot create", out.display()))?;
-        let m0 = metrics::metrics(&initial, &track0).context("measures of the initial profile")?;
         let comment = format!("wearcore run of simulation set '{set_name}': step 0 (initial)");
         let p0 = points_mm(&initial);
         output::write_profile(out, 0, &p0, &comment)?;
-        let rec = Recorder {
+        Ok(Recorder {
             out: out.to_path_buf(),
             set_name: set_name.into(),
             label: label.into(),
             initial,
             track0,
-            rows: vec![summary_row(0, 0.0, &m0)],
+            rows: vec![summary_row(0, 0.0, m0)],
             profiles: vec![p0],
             wear: Vec::new(),
             y_mm: (0..WEAR_BINS).map(|k| work.bin_centre(k) * 1e3).collect(),
             accumulated: vec![0.0; WEAR_BINS],
-        };
-        Ok((rec, m0))
+        })
     }
 
-    /// Records a finished wear step (the profile after it, the step's wear in `work`).
+    /// The measures of `profile` on the recorder's track (one profile on both wheels).
+    pub(crate) fn metrics(&self, profile: &CliProfile) -> Result<Metrics> {
+        metrics::metrics(profile, &self.track0)
+    }
+
+    /// Records a finished wear step of the single profile of a run (the profile after it, the
+    /// step's wear in `work`); returns its measures.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn step(
         &mut self,
@@ -491,14 +714,38 @@ impl<'a> Recorder<'a> {
         mbs_run: bool,
         started: Instant,
     ) -> Result<Metrics> {
-        let step_wear = work
+        let wear = work
             .distribution(0)
             .ok_or_else(|| anyhow!("step {step}: no wear distribution"))?;
-        for (a, d) in self.accumulated.iter_mut().zip(step_wear.iter()) {
+        let m = self
+            .metrics(profile)
+            .with_context(|| format!("step {step}: measures of the worn profile"))?;
+        self.record(step, distance, profile, wear, &m, report, mbs_run, started)?;
+        if report.undetected > 0 {
+            eprintln!(
+                "warning: step {step}: {} sample wheel(s) without a detected contact",
+                report.undetected
+            );
+        }
+        Ok(m)
+    }
+
+    /// Records a finished wear step: the profile after it, its step wear \[m\] and measures.
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &mut self,
+        step: u32,
+        distance: f64,
+        profile: &CliProfile,
+        step_wear: &[f64],
+        m: &Metrics,
+        report: &StepReport,
+        mbs_run: bool,
+        started: Instant,
+    ) -> Result<()> {
+        for (a, d) in self.accumulated.iter_mut().zip(step_wear) {
             *a += d;
         }
-        let m = metrics::metrics(profile, &self.track0)
-            .with_context(|| format!("step {step}: measures of the worn profile"))?;
         let area = metrics::worn_area(&self.initial, profile);
         let max_wear = self.accumulated.iter().copied().fold(0.0, f64::max);
         self.rows.push(StepSummary {
@@ -510,7 +757,7 @@ impl<'a> Recorder<'a> {
             limited_by_distance: report.limited_by_distance,
             tracked_samples: report.tracked,
             untracked_samples: report.untracked,
-            ..summary_row(step, distance, &m)
+            ..summary_row(step, distance, m)
         });
         let comment = format!(
             "wearcore run of simulation set '{}': step {step}, {:.1} km, {}",
@@ -526,22 +773,20 @@ impl<'a> Recorder<'a> {
         output::write_summary(&self.out, &self.rows)?;
         self.profiles.push(pts);
         self.wear.push((self.y_mm.clone(), acc_mm));
-        if report.undetected > 0 {
-            eprintln!(
-                "warning: step {step}: {} sample wheel(s) without a detected contact",
-                report.undetected
-            );
-        }
-        Ok(m)
+        Ok(())
     }
 
-    /// Writes the summary, `run.json` and the plots.
     /// Steps recorded so far (step 0, the initial profile, not counted).
     pub(crate) fn finished_steps(&self) -> u32 {
         self.rows.len().saturating_sub(1) as u32
     }
 
+    /// Writes the summary, `run.json` and the plots.
     pub(crate) fn finish(self, info: &RunInfo) -> Result<()> {
+        self.write(info)
+    }
+
+    fn write(&self, info: &RunInfo) -> Result<()> {
         output::write_summary(&self.out, &self.rows)?;
         output::write_run_info(&self.out, info)?;
         let title = format!("{}, {}", self.set_name, self.label);
@@ -551,13 +796,20 @@ impl<'a> Recorder<'a> {
 
 /// Updates the geometry-drift measures of `since` for the adaptive strategy (no-op otherwise):
 /// the current profile's measures `now` against those of the profile the table was made with.
-fn strategy_drift(strategy: Strategy, since: &mut SinceMbs, now: &Metrics, table: &Metrics) {
+///
+/// With per-wheel profiles the largest drift over the wheelsets counts.
+fn strategy_drift(strategy: Strategy, since: &mut SinceMbs, now: &[Metrics], table: &[Metrics]) {
     if !strategy.uses_drift() {
         return;
     }
-    since.dr_drift = metrics::dr_drift(&now.delta_r, &table.delta_r, DRIFT_RANGE);
-    since.conicity_drift = match (now.conicity, table.conicity) {
-        (Some(a), Some(b)) => (a - b).abs(),
-        _ => f64::INFINITY,
-    };
+    let pairs = || now.iter().zip(table);
+    since.dr_drift = pairs()
+        .map(|(n, t)| metrics::dr_drift(&n.delta_r, &t.delta_r, DRIFT_RANGE))
+        .fold(0.0, f64::max);
+    since.conicity_drift = pairs()
+        .map(|(n, t)| match (n.conicity, t.conicity) {
+            (Some(a), Some(b)) => (a - b).abs(),
+            _ => f64::INFINITY,
+        })
+        .fold(0.0, f64::max);
 }

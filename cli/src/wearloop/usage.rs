@@ -19,6 +19,7 @@ use wearcore::lut::Table;
 use wearcore::mbs::CurveSamples;
 use wearcore::wearstep::{self, Rig, StepReport, WearStepParams, WearWork};
 
+use super::metrics;
 use super::output::RunInfo;
 use super::run::{table_rails, Prepared, Recorder, WEAR_BINS, WEAR_DY, WEAR_Y0};
 use crate::mbs;
@@ -129,7 +130,7 @@ pub fn run_usage(
     let initial = mbs::load_wheel(&set)?;
     let bytes = match table_path {
         Some(p) => std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?,
-        None => ctx.mbs_table(&initial, progress)?,
+        None => ctx.mbs_table(&[&*initial], progress)?,
     };
     let table = Table::parse(&bytes).map_err(|e| anyhow!("look-up table: {e}"))?;
     let rails = table_rails(&table)?;
@@ -146,14 +147,9 @@ pub fn run_usage(
     let mut work: Box<WearWork<CAPACITY, WEAR_BINS>> =
         Box::new(WearWork::new(WEAR_Y0, WEAR_DY).map_err(|e| anyhow!("wear grid: {e}"))?);
     let label = format!("usage {}", usage_path.display());
-    let (mut rec, _) = Recorder::new(
-        out,
-        &set.name,
-        &label,
-        initial.clone(),
-        ctx.measure_track(),
-        &work,
-    )?;
+    let track = ctx.measure_track();
+    let m0 = metrics::metrics(&initial, &track).context("measures of the initial profile")?;
+    let mut rec = Recorder::new(out, &set.name, &label, initial.clone(), track, &work, &m0)?;
 
     // the first step's predicted distance: a trial step with the design weights on a copy
     let mut trial = initial.clone();
@@ -229,6 +225,8 @@ pub fn run_usage(
         distance_km: worn * 1e-3,
         stopped_by: None,
         limit_km: None,
+        wheels: Vec::new(),
+        wheel: None,
     };
     rec.finish(&info)?;
     Ok(UsageRun {
