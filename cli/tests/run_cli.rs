@@ -250,3 +250,91 @@ fn a_failing_run_keeps_its_outputs_and_says_why() {
     assert!(dir.join("summary.json").exists() && dir.join("profiles.svg").exists());
     assert!(dir.join("profiles/step_000.txt").exists());
 }
+
+/// A per-wheel run (`per_wheel = true`): a directory per wheel with the whole single-profile
+/// layout, the envelope summary, `run.json` listing the wheels and `wheels.svg` at the top;
+/// `compare` then works wheel by wheel (a per-wheel run with itself: all zero) and compares a
+/// one-profile run with every wheel.
+#[test]
+fn a_per_wheel_run_writes_a_directory_per_wheel_and_compare_goes_wheel_by_wheel() {
+    let text = std::fs::read_to_string(fixture("simsets/short.toml")).unwrap();
+    let base = fixture("simsets");
+    let text = text
+        .replace("\"../", &format!("\"{}/../", base.display()))
+        .replace("\nprofile = ", "\nper_wheel = true\nprofile = ");
+    let set = tmp("per-wheel.toml");
+    std::fs::write(&set, text).unwrap();
+    let (a, b) = (tmp("pw-one"), tmp("pw-eight"));
+    let run = |set: &str, out: &std::path::Path| {
+        ok(&[
+            "run",
+            set,
+            "--strategy",
+            "classic",
+            "--max-steps",
+            "1",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    run(fixture("simsets/short.toml").to_str().unwrap(), &a);
+    run(set.to_str().unwrap(), &b);
+    let names = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"];
+    let info = json(&b.join("run.json"));
+    assert_eq!(info["wheels"], serde_json::json!(names));
+    assert!(json(&a.join("run.json")).get("wheels").is_none());
+    for f in [
+        "summary.json",
+        "summary.csv",
+        "measures.svg",
+        "wheels.svg",
+        "table.lut",
+    ] {
+        assert!(b.join(f).is_file(), "{f} missing");
+    }
+    for n in names {
+        let w = b.join(format!("wheel_{n}"));
+        for f in [
+            "run.json",
+            "summary.json",
+            "profiles/step_001.prw",
+            "wear/step_001.csv",
+            "profiles.svg",
+        ] {
+            assert!(w.join(f).is_file(), "wheel_{n}/{f} missing");
+        }
+        assert_eq!(json(&w.join("run.json"))["wheel"], n);
+    }
+    let compare = |x: &std::path::Path, y: &std::path::Path| -> Value {
+        serde_json::from_str(&ok(&[
+            "compare",
+            x.to_str().unwrap(),
+            y.to_str().unwrap(),
+            "--json",
+        ]))
+        .unwrap()
+    };
+    let same = compare(&b, &b);
+    let m = same["matches"].as_array().unwrap();
+    assert_eq!(m.len(), 16, "two steps (0, 1) of eight wheels");
+    for x in m {
+        assert_eq!(x["profile"]["max_mm"], 0.0);
+    }
+    let c = compare(&a, &b);
+    let m = c["matches"].as_array().unwrap();
+    assert_eq!(m.len(), 16);
+    assert_eq!(m[0]["wheel"], "1L");
+    assert_eq!(m[0]["profile"]["max_mm"], 0.0, "the same initial profile");
+    // the one mean profile is not the most worn wheel's profile
+    let r1 = m
+        .iter()
+        .find(|x| x["wheel"] == "1R" && x["step_b"] == 1)
+        .unwrap();
+    assert!(r1["profile"]["max_mm"].as_f64().unwrap() > 0.01, "{r1}");
+    let text = ok(&["compare", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert!(
+        text.contains("\nwheel,step_b,") && text.contains("\n4R,1,"),
+        "{text}"
+    );
+}

@@ -785,3 +785,89 @@ fn builtin_case_matches_a_direct_simulation() {
         got.len()
     );
 }
+
+/// Per-wheel profiles in the built-in MBS: every wheelset runs on the contact table of its own
+/// wheel pair (left, right). A set whose wheelset 1 has another left wheel gives the records
+/// of the model run directly with the tables `[B|A, A|A, A|A, A|A]`, bit for bit; eight equal
+/// profiles give the records of the one-profile set (one contact table is built and shared).
+#[test]
+fn per_wheel_profiles_give_every_wheelset_its_own_contact_table() {
+    use wearcore_cli::formats;
+    use wearcore_cli::mbs::builtin;
+    let dir = tmp("per-wheel-mbs");
+    // B: the S1002 with 0.02 more tread slope (another rolling-radius difference)
+    let a = formats::read_profile(&fixture("profiles/s1002.prw"), None).unwrap();
+    let b_pts: Vec<[f64; 2]> = a
+        .points_mm
+        .iter()
+        .map(|p| [p[0], p[1] + 0.02 * p[0]])
+        .collect();
+    let b_path = dir.join("b.txt");
+    formats::write_plain(&b_path, &b_pts, "S1002 + 0.02 y").unwrap();
+    let curve = "[mbs]\nstep_ms = 1.0\ncreep_grid = \"coarse\"\ncontact_step_mm = 0.2\n\n\
+         [[curve]]\nname = \"s\"\nradius = \"straight\"\nspeed_kmh = 50\nlength = 8\nentry = 5\nexit = 5\n\
+         irregularity = \"low\"\nseed = 5\nweight = 1\n";
+    let a_path = fx("profiles/s1002.prw");
+    let list = |first: &str| {
+        let mut v = vec![format!("\"{a_path}\""); 8];
+        v[0] = format!("\"{first}\"");
+        v.join(", ")
+    };
+    let per_wheel = |first: &str| {
+        head().replace(
+            &format!("profile = \"{a_path}\""),
+            &format!("profiles = [{}]", list(first)),
+        ) + curve
+    };
+    let run_set = |text: &str| {
+        let set = SimSet::from_toml_str(text, "pw.toml").unwrap();
+        let rails = mbs::load_rails(&set).unwrap();
+        let wheels = mbs::load_wheels(&set).unwrap();
+        let refs: Vec<_> = wheels.iter().map(|w| &**w).collect();
+        let recs = mbs::run_case(&set, &set.cases()[0], &refs, &rails).unwrap();
+        (set, rails, wheels, recs)
+    };
+    let key = |r: &SampleRecord| {
+        (
+            r.wheel,
+            r.contact,
+            r.distance.to_bits(),
+            r.eta.to_bits(),
+            r.result.normal.to_bits(),
+            r.result.creep.map(f64::to_bits),
+            r.result.y_wheel.to_bits(),
+        )
+    };
+    let (set, rails, wheels, got) = run_set(&per_wheel(&b_path.display().to_string()));
+    let MbsSpec::Builtin(opts) = &set.mbs else {
+        panic!("built-in MBS expected")
+    };
+    let (pairs, of) =
+        mbs::wheelset_pairs(&wheels.iter().map(|w| &**w).collect::<Vec<_>>()).unwrap();
+    assert_eq!((pairs.len(), of), (2, [0, 1, 1, 1]));
+    let t_ba = builtin::contact_table(&set, opts, [&wheels[0], &wheels[1]], &rails[0]).unwrap();
+    let t_aa = builtin::contact_table(&set, opts, [&wheels[2], &wheels[3]], &rails[0]).unwrap();
+    let want = builtin::run(&set, opts, &set.cases()[0], [&t_ba, &t_aa, &t_aa, &t_aa]).unwrap();
+    assert!(!got.is_empty());
+    assert_eq!(
+        got.iter().map(key).collect::<Vec<_>>(),
+        want.iter().map(key).collect::<Vec<_>>()
+    );
+    // B on wheel 1L changes what the MBS gives for wheelset 1
+    let one = head() + curve;
+    let (_, _, _, base) = run_set(&one);
+    let differs = got
+        .iter()
+        .zip(&base)
+        .any(|(x, y)| x.wheel == "1L" && key(x) != key(y));
+    assert!(
+        differs,
+        "wheel 1L on profile B gave the records of profile A"
+    );
+    // eight equal profiles = the one-profile set
+    let (_, _, _, same) = run_set(&per_wheel(&a_path));
+    assert_eq!(
+        same.iter().map(key).collect::<Vec<_>>(),
+        base.iter().map(key).collect::<Vec<_>>()
+    );
+}

@@ -240,3 +240,131 @@ fn a_run_stops_at_the_wear_limit() {
     assert_eq!(json["stopped_by"], why);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Column `col` of a run's `wear/step_NNN.csv` \[mm\].
+fn wear_column(dir: &Path, step: u32, col: usize) -> Vec<f64> {
+    let text = std::fs::read_to_string(dir.join(format!("wear/step_{step:03}.csv"))).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// A per-wheel run (`per_wheel = true`) wears every wheel's own profile:
+/// - at step 1 both runs use the same MBS records (the eight wheels are still alike, so the MBS
+///   builds one contact table), and the one-profile rate is the mean of the eight wheel rates:
+///   the mean of the wheels' step wear, rescaled from the per-wheel step distance to the
+///   one-profile one, is the one-profile step wear (exact but for the smoothing's clamp of
+///   negative ringing, which is not linear);
+/// - in a sharp left curve the leading outer wheel 1R wears most; it reaches the Sd limit first,
+///   and the run stops there naming it;
+/// - the top-level summary is the envelope of the wheels (smallest Sd, largest wear).
+#[test]
+fn a_per_wheel_run_averages_to_the_one_profile_run_and_stops_at_the_first_wheel() {
+    let base = std::env::temp_dir().join(format!("wearcore-physics-{}-pw", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let opts = |out: &str, strategy, max_steps| RunOptions {
+        strategy,
+        distance: None,
+        out: base.join(out),
+        progress: false,
+        max_steps: Some(max_steps),
+        table: None,
+        flange_tracking: None,
+    };
+    let one = run(
+        &set_file("pw-one", SHARP),
+        &opts("one", Strategy::Classic, 1),
+    )
+    .unwrap();
+    assert!(one.wheels.is_empty());
+    let limits = format!("{SHARP}\n[limits]\nsd_min_mm = 32.35\n");
+    let p = set_file("pw-eight", &limits);
+    let text = std::fs::read_to_string(&p).unwrap();
+    let (head, tail) = text.split_once("\nprofile = ").unwrap();
+    std::fs::write(&p, format!("{head}\nper_wheel = true\nprofile = {tail}")).unwrap();
+    let eight = run(&p, &opts("eight", Strategy::First, 8)).unwrap();
+    let names = ["1L", "1R", "2L", "2R", "3L", "3R", "4L", "4R"];
+    assert_eq!(eight.wheels, names);
+
+    let read = wearcore_cli::wearloop::output::read_summary;
+    let wheel = |n: &str| base.join("eight").join(format!("wheel_{n}"));
+    let rows1 = read(&base.join("one")).unwrap();
+    let l_one = rows1[1].step_km;
+    let l_pw = read(&wheel("1L")).unwrap()[1].step_km;
+    assert!(
+        l_pw < l_one,
+        "the worst wheel limits the step: {l_pw} vs {l_one}"
+    );
+    let w_one = wear_column(&base.join("one"), 1, 1);
+    let mut mean = vec![0.0; w_one.len()];
+    for n in names {
+        for (m, w) in mean.iter_mut().zip(wear_column(&wheel(n), 1, 1)) {
+            *m += w / 8.0 * (l_one / l_pw);
+        }
+    }
+    // clamp(mean) ≤ mean(clamp): the per-wheel mean is never below the one-profile wear, and
+    // above it only where the smoothed mean rate rang below zero
+    let peak = w_one.iter().copied().fold(0.0, f64::max);
+    let below = mean
+        .iter()
+        .zip(&w_one)
+        .map(|(a, b)| b - a)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(below < 1e-9 * peak, "the mean is below by {below:.3e} mm");
+    let (sum_mean, sum_one): (f64, f64) = (mean.iter().sum(), w_one.iter().sum());
+    assert!(
+        sum_mean - sum_one < 0.02 * sum_one,
+        "worn area: mean of the wheels {sum_mean:.4e} vs one profile {sum_one:.4e}"
+    );
+    let worst = mean
+        .iter()
+        .zip(&w_one)
+        .filter(|(_, b)| **b > 0.2 * peak)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-3 * peak,
+        "where the wear is > 20 % of its peak: {worst:.3e} mm (peak {peak:.3e} mm)"
+    );
+
+    // the leading outer wheel wears most and reaches the limit first
+    let last: Vec<_> = names.iter().map(|n| read(&wheel(n)).unwrap()).collect();
+    let steps = eight.steps as usize;
+    assert!(steps >= 2, "{eight:?}");
+    let most = (0..8)
+        .max_by(|&a, &b| {
+            last[a][steps]
+                .max_wear_mm
+                .total_cmp(&last[b][steps].max_wear_mm)
+        })
+        .unwrap();
+    assert_eq!(names[most], "1R", "max wear per wheel: {last:?}");
+    let why = eight.stopped_by.as_deref().unwrap();
+    assert!(
+        why.starts_with("Sd ") && why.ends_with("(wheel 1R)"),
+        "{why}"
+    );
+    assert!(last[1][steps].sd_mm < 32.35 && last[1][steps - 1].sd_mm >= 32.35);
+    for (j, rows) in last.iter().enumerate().filter(|(j, _)| *j != 1) {
+        assert!(
+            rows[steps].sd_mm >= 32.35,
+            "wheel {}: {:?}",
+            names[j],
+            rows[steps]
+        );
+    }
+    // the envelope at the top level
+    let env = read(&base.join("eight")).unwrap();
+    assert_eq!(env.len(), steps + 1);
+    for (k, e) in env.iter().enumerate() {
+        let sd = last
+            .iter()
+            .map(|r| r[k].sd_mm)
+            .fold(f64::INFINITY, f64::min);
+        let wear = last.iter().map(|r| r[k].max_wear_mm).fold(0.0, f64::max);
+        assert_eq!((e.sd_mm, e.max_wear_mm), (sd, wear), "step {k}");
+        assert_eq!(e.distance_km, last[0][k].distance_km);
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}

@@ -5,13 +5,21 @@
 //! z at B's lateral knots), its Sd/qR/conicity likewise. Profile differences are vertical
 //! (`z_B − z_A`, mm) over the flange (`y < −25 mm`) and the tread (`y ≥ −25 mm`) of the common
 //! lateral range; distances beyond A's last step are not compared.
+//!
+//! Per-wheel runs (`run.json` lists `wheels`) are compared wheel by wheel (`wheel_1L` of A
+//! against `wheel_1L` of B, …); a run with one profile for all wheels against a per-wheel run
+//! compares that profile with every wheel (how far the source's mean profile is from each
+//! wheel). Each [`Match`] then names its wheel; the measures plot uses the runs' top-level
+//! summaries (the envelope of a per-wheel run).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use serde::Serialize;
 
-use super::output::{interp, read_profile_points, read_run_info, read_summary, StepSummary};
+use super::output::{
+    interp, read_profile_points, read_run_info, read_summary, wheel_dir, RunInfo, StepSummary,
+};
 
 /// Border between flange and tread for the comparison \[mm\] (wheel profile frame).
 pub const FLANGE_TREAD_BORDER_MM: f64 = -25.0;
@@ -28,6 +36,9 @@ pub struct Diff {
 /// One compared distance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Match {
+    /// The wheel (`1L` … `4R`) when a per-wheel run is compared; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wheel: Option<String>,
     /// Step of run B.
     pub step_b: u32,
     /// Distance \[km\].
@@ -63,7 +74,7 @@ pub struct Comparison {
     pub runtime_ratio: f64,
     /// Distance at which A and B reached their first wear limit \[km\] (`null` if not).
     pub limit_km: [Option<f64>; 2],
-    /// Compared distances (B's steps within A's range).
+    /// Compared distances (B's steps within A's range), wheel by wheel for per-wheel runs.
     pub matches: Vec<Match>,
 }
 
@@ -149,9 +160,71 @@ impl Acc {
     }
 }
 
+/// The profile directories of a run: itself, or its wheels' directories.
+fn sides(dir: &Path, info: &RunInfo) -> Vec<(Option<String>, PathBuf)> {
+    if info.wheels.is_empty() {
+        vec![(None, dir.to_path_buf())]
+    } else {
+        info.wheels
+            .iter()
+            .map(|w| (Some(w.clone()), wheel_dir(dir, w)))
+            .collect()
+    }
+}
+
 /// Compares the runs in `a` and `b`.
 pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
     let (ia, ib) = (read_run_info(a)?, read_run_info(b)?);
+    let (da, db) = (sides(a, &ia), sides(b, &ib));
+    let pairs: Vec<(Option<String>, &Path, &Path)> = match (da.as_slice(), db.as_slice()) {
+        ([(_, pa)], [(_, pb)]) => vec![(None, pa, pb)],
+        ([(_, pa)], many) => many
+            .iter()
+            .map(|(w, pb)| (w.clone(), &**pa, &**pb))
+            .collect(),
+        (many, [(_, pb)]) => many
+            .iter()
+            .map(|(w, pa)| (w.clone(), &**pa, &**pb))
+            .collect(),
+        (wa, wb) => {
+            let names = |v: &[(Option<String>, PathBuf)]| -> Vec<Option<String>> {
+                v.iter().map(|(w, _)| w.clone()).collect()
+            };
+            if names(wa) != names(wb) {
+                bail!(
+                    "{} and {}: the per-wheel runs have different wheels",
+                    a.display(),
+                    b.display()
+                );
+            }
+            wa.iter()
+                .zip(wb)
+                .map(|((w, pa), (_, pb))| (w.clone(), &**pa, &**pb))
+                .collect()
+        }
+    };
+    let mut matches = Vec::new();
+    for (wheel, pa, pb) in pairs {
+        matches.extend(compare_profiles(pa, pb, wheel)?);
+    }
+    Ok(Comparison {
+        a: a.display().to_string(),
+        b: b.display().to_string(),
+        strategies: [ia.strategy, ib.strategy],
+        mbs_runs: [ia.mbs_runs, ib.mbs_runs],
+        seconds: [ia.seconds, ib.seconds],
+        runtime_ratio: if ib.seconds > 0.0 {
+            ia.seconds / ib.seconds
+        } else {
+            f64::INFINITY
+        },
+        limit_km: [ia.limit_km, ib.limit_km],
+        matches,
+    })
+}
+
+/// The matches of the profile directories `a` and `b` (one profile each), labelled `wheel`.
+fn compare_profiles(a: &Path, b: &Path, wheel: Option<String>) -> Result<Vec<Match>> {
     let (sa, sb) = (read_summary(a)?, read_summary(b)?);
     let mut matches = Vec::new();
     for rb in &sb {
@@ -181,6 +254,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
             );
         }
         matches.push(Match {
+            wheel: wheel.clone(),
             step_b: rb.step,
             distance_km: rb.distance_km,
             profile: all.diff(),
@@ -194,20 +268,7 @@ pub fn compare(a: &Path, b: &Path) -> Result<Comparison> {
             },
         });
     }
-    Ok(Comparison {
-        a: a.display().to_string(),
-        b: b.display().to_string(),
-        strategies: [ia.strategy, ib.strategy],
-        mbs_runs: [ia.mbs_runs, ib.mbs_runs],
-        seconds: [ia.seconds, ib.seconds],
-        runtime_ratio: if ib.seconds > 0.0 {
-            ia.seconds / ib.seconds
-        } else {
-            f64::INFINITY
-        },
-        limit_km: [ia.limit_km, ib.limit_km],
-        matches,
-    })
+    Ok(matches)
 }
 
 /// Human-readable table of a comparison.
@@ -230,10 +291,18 @@ pub fn text(c: &Comparison) -> String {
         limit(c.limit_km[0]),
         limit(c.limit_km[1])
     ));
+    let per_wheel = c.matches.iter().any(|m| m.wheel.is_some());
+    if per_wheel {
+        t.push_str("wheel,");
+    }
     t.push_str(
         "step_b,distance_km,max_mm,rms_mm,tread_max_mm,tread_rms_mm,flange_max_mm,flange_rms_mm,sd_diff_mm,qr_diff_mm,conicity_diff\n",
     );
     for m in &c.matches {
+        if per_wheel {
+            t.push_str(m.wheel.as_deref().unwrap_or(""));
+            t.push(',');
+        }
         t.push_str(&format!(
             "{},{:.1},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}\n",
             m.step_b,
@@ -274,27 +343,30 @@ pub fn svg(c: &Comparison, a: &Path, b: &Path) -> Result<String> {
             .collect(),
         markers: false,
     };
+    // one max and one RMS series per wheel (one pair for single-profile runs)
+    let mut wheels: Vec<Option<&str>> = Vec::new();
+    for m in &c.matches {
+        if !wheels.contains(&m.wheel.as_deref()) {
+            wheels.push(m.wheel.as_deref());
+        }
+    }
+    let mut series = Vec::new();
+    for w in &wheels {
+        let of = || c.matches.iter().filter(|m| m.wheel.as_deref() == *w);
+        let tag = w.map_or(String::new(), |w| format!(" {w}"));
+        series.push(Series {
+            label: format!("max |Δz|{tag}"),
+            points: of().map(|m| (m.distance_km, m.profile.max_mm)).collect(),
+        });
+        series.push(Series {
+            label: format!("RMS Δz{tag}"),
+            points: of().map(|m| (m.distance_km, m.profile.rms_mm)).collect(),
+        });
+    }
     let diff = Chart {
         xlabel: "running distance [km]".into(),
         ylabel: format!("profile difference {} − {} [mm]", name(1), name(0)),
-        series: vec![
-            Series {
-                label: "max |Δz|".into(),
-                points: c
-                    .matches
-                    .iter()
-                    .map(|m| (m.distance_km, m.profile.max_mm))
-                    .collect(),
-            },
-            Series {
-                label: "RMS Δz".into(),
-                points: c
-                    .matches
-                    .iter()
-                    .map(|m| (m.distance_km, m.profile.rms_mm))
-                    .collect(),
-            },
-        ],
+        series,
         markers: true,
     };
     Ok(charts_svg(
