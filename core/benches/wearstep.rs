@@ -10,6 +10,9 @@
 //! gauge side (a uniformly "worn" flange the samples no longer touch at their eta) with
 //! flange-contact tracking: the cost of tracking when every flange sample has to be shifted.
 //!
+//! The third benchmark is the first one with per-wheel profiles: eight profiles, wheel `j`
+//! wearing profile `j` (the same samples; eight profile updates instead of one).
+//!
 //! Run: `cargo bench -p wearcore --bench wearstep`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -142,6 +145,24 @@ fn bench(c: &mut Criterion) {
             wear_step(
                 &mut profiles,
                 black_box(&map),
+                &curves,
+                &rig,
+                &params,
+                &mut work,
+            )
+            .map(|r| r.distance)
+        })
+    });
+    let per_wheel: [usize; 8] = core::array::from_fn(|j| j);
+    let mut eight: Vec<P> = (0..8).map(|_| (*wheel).clone()).collect();
+    c.bench_function("wear_step_per_wheel_8profiles", |b| {
+        b.iter(|| {
+            for p in eight.iter_mut() {
+                p.clone_from(&*wheel);
+            }
+            wear_step(
+                &mut eight,
+                black_box(&per_wheel),
                 &curves,
                 &rig,
                 &params,
