@@ -70,11 +70,13 @@
 //! `y + w sin Γ` in a frame whose angle has the opposite sign; docs/wearstep.md. The moved knots
 //! must stay strictly increasing in `y` (otherwise the offset curve has **folded**:
 //! [`WearStepError::Fold`]); they are rebuilt into a profile, resampled on the old profile's
-//! uniform grid (`params.profile_step`) and smoothed (`params.profile_smoothing`) **locally**:
-//! the smoothed heights are used within `2L` of the worn zone (bins deeper than 1e-4 of the
-//! deepest), blended linearly into the unsmoothed ones over the next `2L`; unworn parts keep
+//! uniform grid (`params.profile_step`) and their **change is smoothed locally**
+//! (`params.profile_smoothing`): the vertical displacement `z_moved − z_old` is smoothed and
+//! added to the old heights within `2L` of the worn zone (bins deeper than 1e-4 of the
+//! deepest), blended linearly into the moved heights over the next `2L`; unworn parts keep
 //! their knots (a global natural smoothing spline moves the steep flange-back end of a new
-//! S1002 by 1.1 mm and rings by ~5 µm at its flange-face joints, every step). On any error
+//! S1002 by 1.1 mm and rings by ~5 µm at its flange-face joints, every step; smoothing the
+//! profile instead of its change rounds a barely worn flange tip at every step). On any error
 //! no profile of the caller is changed (all updates are checked before the first is stored).
 //!
 //! # Sizes
