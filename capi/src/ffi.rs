@@ -107,6 +107,8 @@ pub const WC_REJECT_CANT: i32 = 5;
 pub const WC_REJECT_LUBRICATION: i32 = 6;
 /// Distance increment above 1e9 m (a corrupt record).
 pub const WC_REJECT_DISTANCE: i32 = 7;
+/// Braking deceleration above 5 m/s² (a sensor fault).
+pub const WC_REJECT_BRAKING: i32 = 8;
 
 // ---------------------------------------------------------------------------------------------
 // Types
@@ -126,6 +128,9 @@ pub struct wc_record {
     pub cant_m: f64,
     /// 1 if flange lubrication is active, else 0.
     pub lubricated: u8,
+    /// Longitudinal deceleration by braking (m/s^2) (>= 0, <= 5); NaN = unknown, counted as 0,
+    /// as are negative values (traction). 0 on a table without braking type curves.
+    pub braking_mps2: f64,
 }
 
 /// Parameters of the estimator (a subset of `EstimatorParams`; everything else at its default).
@@ -156,6 +161,8 @@ pub struct wc_params {
     pub range_margin: f64,
     /// 1: symmetric network (average the two wheels of each wheelset); 0: not (default).
     pub symmetric: u8,
+    /// Classification scale of the braking deceleration (m/s^2) (default 0.25).
+    pub braking_scale_mps2: f64,
 }
 
 /// Snapshot of the estimator's counters and measures (`wc_status`).
@@ -419,6 +426,7 @@ fn reject_code(e: RecordError) -> i32 {
         RecordError::Cant => WC_REJECT_CANT,
         RecordError::Lubrication => WC_REJECT_LUBRICATION,
         RecordError::Distance => WC_REJECT_DISTANCE,
+        RecordError::Braking => WC_REJECT_BRAKING,
     }
 }
 
@@ -444,6 +452,7 @@ fn params_from(p: Option<&wc_params>) -> Code<EstimatorParams> {
     out.classify.cant_scale = p.cant_scale_m;
     out.classify.lubrication_penalty = p.lubrication_penalty;
     out.classify.range_margin = p.range_margin;
+    out.classify.braking_scale = p.braking_scale_mps2;
     // the estimator checks the limits and scales; the smoothing and resampling parameters are
     // only checked by the first wear step: check them here so a bad value fails at init
     let nonneg = |v: f64| v.is_finite() && v >= 0.0;
@@ -466,6 +475,7 @@ fn params_to(p: &EstimatorParams) -> wc_params {
         lubrication_penalty: p.classify.lubrication_penalty,
         range_margin: p.classify.range_margin,
         symmetric: u8::from(p.step.symmetric),
+        braking_scale_mps2: p.classify.braking_scale,
     }
 }
 
@@ -643,6 +653,7 @@ pub unsafe extern "C" fn wc_push(h: *mut wc_estimator, rec: *const wc_record) ->
                 curvature: r.curvature_per_m,
                 cant: r.cant_m,
                 lubricated: r.lubricated,
+                braking: r.braking_mps2,
             };
             let ev = h.est.push(&rec, &mut h.work).map_err(err)?;
             let mut last = NO_EVENT;

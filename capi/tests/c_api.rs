@@ -120,7 +120,7 @@ struct Outcome {
     records: u32,
     rejected: u32,
     /// Rejections by `WC_REJECT_*` code 1..=7.
-    reasons: [u32; 7],
+    reasons: [u32; 8],
 }
 
 /// The same run in Rust, on a thread with a large stack (the workspace is ~1.4 MB).
@@ -134,7 +134,7 @@ fn reference(table: Vec<u8>, recs: Vec<UsageRecord>) -> Outcome {
             let mut est =
                 Box::new(Estimator::<N>::new(&table, &start, EstimatorParams::default()).unwrap());
             let mut steps = 0;
-            let mut reasons = [0u32; 7];
+            let mut reasons = [0u32; 8];
             for r in &recs {
                 match est.push(r, &mut work).unwrap() {
                     Event::WearStep { .. } => steps += 1,
@@ -148,6 +148,7 @@ fn reference(table: Vec<u8>, recs: Vec<UsageRecord>) -> Outcome {
                             RecordError::Cant => 5,
                             RecordError::Lubrication => 6,
                             RecordError::Distance => 7,
+                            RecordError::Braking => 8,
                         };
                         reasons[code - 1] += 1;
                     }

@@ -17,6 +17,12 @@
 //! docs/conventions.md), so the high (outer) rail is the **right** rail and the low (inner)
 //! rail the left one; `lubrication = { high = …, low = … }` becomes
 //! [`TypeCurveKey::lubrication`] `= [low, high]` (`[left, right]`).
+//!
+//! Braking (method.md §1.1 "braking/acceleration", §1.3): a curve's `braking_ms2` is the
+//! vehicle's deceleration by its own disc brakes \[m/s²\] (default 0), key
+//! [`TypeCurveKey::braking`]. The built-in MBS applies it as a brake torque on every wheelset at
+//! the curve's (constant) speed (docs/simulation.md, "Braking"); an external MBS gets it as
+//! `{braking}`. The fixture coach is unpowered: there is no traction (acceleration) curve.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -47,6 +53,9 @@ pub const DEFAULT_SMOOTH_PROFILE: f64 = 2e-3;
 pub const DEFAULT_TIMEOUT: f64 = 3600.0;
 /// Number of wheels of the coach (`1L … 4R`).
 pub const WHEELS: usize = 8;
+/// Largest braking deceleration of a type curve \[m/s²\] (`braking_ms2`; full service braking
+/// of a passenger coach is ≈ 1 m/s², emergency braking ≈ 1.5–2.5 m/s²).
+pub const MAX_BRAKING: f64 = 3.0;
 
 // -------------------------------------------------------------------------------------------
 // Public, validated form
@@ -330,6 +339,9 @@ pub struct CurveSpec {
     pub seed: u64,
     /// Lubrication `[left, right]` (left curve: `[low rail, high rail]`).
     pub lubrication: [Lubrication; 2],
+    /// Braking deceleration by the vehicle's disc brakes \[m/s²\] (`braking_ms2`, 0 ..=
+    /// [`MAX_BRAKING`], default 0).
+    pub braking: f64,
     /// Network weight, normalised (Σ over curves = 1).
     pub weight: f64,
 }
@@ -355,6 +367,11 @@ impl Case {
     /// Index of the rail profile in [`SimSet::rails`].
     pub fn rail(&self) -> usize {
         usize::from(self.key.rail)
+    }
+
+    /// Braking deceleration of the case \[m/s²\] ([`TypeCurveKey::braking`]; 0 = none).
+    pub fn braking(&self) -> f64 {
+        self.key.braking
     }
 }
 
@@ -405,6 +422,7 @@ impl SimSet {
                         rail,
                         friction: c.friction,
                         lubrication: c.lubrication,
+                        braking: c.braking,
                     },
                     weight: c.weight * p,
                     irregularity: c.irregularity.clone(),
@@ -578,6 +596,7 @@ struct RawCurve {
     irregularity: Option<String>,
     seed: Option<u64>,
     lubrication: Option<RawLubrication>,
+    braking_ms2: Option<f64>,
     weight: f64,
 }
 
@@ -1157,6 +1176,10 @@ fn curve_spec(
             }
         }
     };
+    let braking = non_negative(c.braking_ms2.unwrap_or(0.0), "braking_ms2")?;
+    if braking > MAX_BRAKING {
+        bail!("braking_ms2 must be <= {MAX_BRAKING} m/s², got {braking}");
+    }
     let weight = non_negative(c.weight, "weight")?;
     Ok(CurveSpec {
         name: c.name.clone(),
@@ -1166,6 +1189,7 @@ fn curve_spec(
         irregularity,
         seed: c.seed.unwrap_or(default_seed),
         lubrication,
+        braking,
         weight,
     })
 }

@@ -143,6 +143,7 @@ fn key(radius: f64) -> TypeCurveKey {
         rail: 0,
         friction: 0.4,
         lubrication: [Lubrication::Dry, Lubrication::Natural],
+        braking: 0.0,
     }
 }
 

@@ -78,6 +78,7 @@ fn bench(c: &mut Criterion) {
                 } else {
                     [Lubrication::Natural; 2]
                 },
+                braking: 0.0,
             },
             weight,
             sample_spacing: 2.89,

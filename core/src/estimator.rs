@@ -1,8 +1,8 @@
 //! The onboard streaming wear estimator (issue 6 §1; docs/onboard.md, section "Estimator").
 //!
 //! An onboard monitoring unit sees a stream of [`UsageRecord`]s: running-distance increments
-//! with the speed, the track curvature (yaw-rate gyro or GNSS), the cant if known and the flange
-//! lubrication flag. The [`Estimator`] borrows a look-up table (bytes in flash, [`crate::lut`]),
+//! with the speed, the track curvature (yaw-rate gyro or GNSS), the cant if known, the flange
+//! lubrication flag and the braking deceleration if known. The [`Estimator`] borrows a look-up table (bytes in flash, [`crate::lut`]),
 //! owns the wheel profile and its accumulated state in fixed memory, and
 //!
 //! 1. **classifies** every record to the nearest type curve of the table ([`classify`]) and adds
@@ -16,16 +16,25 @@
 //!    [`crate::measures`]), the EN 15302 conicity at 3 mm ([`crate::conicity`]), distances.
 //!
 //! # Classification metric
-//! For a record with curvature `κ`, speed `v`, cant `c` (NaN = unknown) and lubrication flag
-//! `l`, and type curve `i` with key `(κ_i, v_i, c_i)` and lubrication `l_i` (`true` if either
-//! side of the curve is [`Lubrication::ManMade`]):
+//! For a record with curvature `κ`, speed `v`, cant `c` (NaN = unknown), lubrication flag `l`
+//! and braking deceleration `a` (NaN = unknown = 0), and type curve `i` with key
+//! `(κ_i, v_i, c_i, a_i)` and lubrication `l_i` (`true` if either side of the curve is
+//! [`Lubrication::ManMade`]):
 //!
 //! ```text
 //! d_i² = ((|κ| − |κ_i|)/s_κ)² + ((v − v_i)/s_v)² + [(|c| − |c_i|)/s_c]² + [l ≠ l_i]·p_l
+//!        + ((a − a_i)/s_a)²
 //! ```
 //!
-//! with the scales `s_κ = 1/1000 m⁻¹`, `s_v = 10 m/s`, `s_c = 50 mm` and the lubrication
-//! penalty `p_l = 1` ([`ClassifyParams`]); the cant term is left out when the cant is unknown.
+//! with the scales `s_κ = 1/1000 m⁻¹`, `s_v = 10 m/s`, `s_c = 50 mm`, `s_a = 0.25 m/s²` and the
+//! lubrication penalty `p_l = 1` ([`ClassifyParams`]); the cant term is left out when the cant
+//! is unknown. **Braking**: `a` is the measured longitudinal deceleration (≥ 0); an unknown
+//! (NaN) or negative value (traction: the table's coach is unpowered and has no traction
+//! curves) counts as `a = 0`. With otherwise equal keys a record goes to the nearest braking
+//! level of the table (the boundary halfway between two levels); `s_a = 0.25 m/s²` weighs a
+//! difference of 0.25 m/s² like 1/1000 m⁻¹ of curvature or 10 m/s of speed. For a table without
+//! braking curves (every `a_i = 0`, e.g. a version-1 table) the term is the same for all curves
+//! and the classification is the one without braking (bit for bit when `a = 0`).
 //! The record goes to the curve of smallest `d_i`. **Curve direction**: the metric uses
 //! `|κ|` (and `|c|`): a right-hand curve is classified like the left-hand type curve of the same
 //! radius. The estimator keeps *one* profile for all wheels and averages the wear over them
@@ -42,13 +51,16 @@
 //! **Outside the table's range**: the nearest curve is still used; the record is counted in
 //! [`Estimator::out_of_range`] if its `|κ|`, `v` or (known) `|c|` lies outside the range
 //! `[min_i − m·s, max_i + m·s]` spanned by the table's curves, with the margin `m = 0.5` scale
-//! units ([`ClassifyParams::range_margin`]).
+//! units ([`ClassifyParams::range_margin`]), or its braking `a` outside the same range of the
+//! curves' braking (so a record with `a > 0.125 m/s²` on a table without braking curves counts
+//! as out of range).
 //!
 //! # Bad records
 //! A record is rejected — counted in [`Estimator::rejected`], nothing else changes (checked bit
 //! for bit on the saved state) — if a value is non-finite (the cant may be NaN = unknown, not
 //! ±∞), the distance is negative or above 10⁹ m, the speed is `≤ 0` or `> 150 m/s`, `|κ| > 1/50 m⁻¹`,
-//! `|cant| > 0.2 m`, or the lubrication flag is not 0 or 1.
+//! `|cant| > 0.2 m`, the lubrication flag is not 0 or 1, or the braking deceleration is ±∞ or
+//! above [`MAX_BRAKING`] (NaN = unknown and negative values are valid and count as 0).
 //!
 //! # Step criterion
 //! `D_i` is the measured running distance of curve `i` not yet worn into the profile, `ΣD` its
@@ -117,6 +129,9 @@ pub const MAX_SPEED: f64 = 150.0;
 pub const MAX_CURVATURE: f64 = 1.0 / 50.0;
 /// Largest accepted `|cant|` \[m\].
 pub const MAX_CANT: f64 = 0.2;
+/// Largest accepted braking deceleration \[m/s²\] (above any railway brake, emergency
+/// braking with magnetic track brakes included: a sensor fault).
+pub const MAX_BRAKING: f64 = 5.0;
 /// Amplitude of [`Estimator::conicity`] \[m\] (EN 15302's usual 3 mm).
 pub const CONICITY_AMPLITUDE: f64 = 3e-3;
 /// Lateral grid of the Δr function of [`Estimator::conicity`]: ±10 mm every 0.1 mm (as the CLI).
@@ -144,6 +159,21 @@ pub struct UsageRecord {
     pub cant: f64,
     /// 1 if flange lubrication is active, else 0.
     pub lubricated: u8,
+    /// Longitudinal deceleration by braking \[m/s²\] (≥ 0, at most [`MAX_BRAKING`]); NaN =
+    /// unknown, counted as 0, as are negative values (traction; module docs, "Braking").
+    pub braking: f64,
+}
+
+impl UsageRecord {
+    /// The braking deceleration the classification uses: [`UsageRecord::braking`], or 0 if it
+    /// is NaN (unknown) or negative (traction).
+    pub fn braking_or_zero(&self) -> f64 {
+        if self.braking > 0.0 {
+            self.braking
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Why a record was rejected.
@@ -163,6 +193,8 @@ pub enum RecordError {
     Cant,
     /// Lubrication flag other than 0 or 1.
     Lubrication,
+    /// Braking deceleration above [`MAX_BRAKING`].
+    Braking,
 }
 
 impl core::fmt::Display for RecordError {
@@ -175,6 +207,7 @@ impl core::fmt::Display for RecordError {
             RecordError::Curvature => "record: |curvature| above 1/50 1/m",
             RecordError::Cant => "record: |cant| above 0.2 m",
             RecordError::Lubrication => "record: lubrication flag not 0 or 1",
+            RecordError::Braking => "record: braking deceleration above 5 m/s²",
         };
         f.write_str(s)
     }
@@ -184,6 +217,7 @@ impl core::fmt::Display for RecordError {
 pub fn validate_record(rec: &UsageRecord) -> Result<(), RecordError> {
     if !(rec.distance.is_finite() && rec.speed.is_finite() && rec.curvature.is_finite())
         || rec.cant.is_infinite()
+        || rec.braking.is_infinite()
     {
         return Err(RecordError::NonFinite);
     }
@@ -205,6 +239,9 @@ pub fn validate_record(rec: &UsageRecord) -> Result<(), RecordError> {
     if rec.lubricated > 1 {
         return Err(RecordError::Lubrication);
     }
+    if rec.braking > MAX_BRAKING {
+        return Err(RecordError::Braking);
+    }
     Ok(())
 }
 
@@ -221,6 +258,8 @@ pub struct ClassifyParams {
     pub lubrication_penalty: f64,
     /// Margin of the table's range, in scale units (default 0.5).
     pub range_margin: f64,
+    /// Braking-deceleration scale `s_a` \[m/s²\] (default 0.25).
+    pub braking_scale: f64,
 }
 
 impl Default for ClassifyParams {
@@ -231,6 +270,7 @@ impl Default for ClassifyParams {
             cant_scale: 0.05,
             lubrication_penalty: 1.0,
             range_margin: 0.5,
+            braking_scale: 0.25,
         }
     }
 }
@@ -242,6 +282,7 @@ impl ClassifyParams {
         pos(self.curvature_scale)
             && pos(self.speed_scale)
             && pos(self.cant_scale)
+            && pos(self.braking_scale)
             && nonneg(self.lubrication_penalty)
             && nonneg(self.range_margin)
     }
@@ -281,18 +322,24 @@ pub fn classify(
     let cant_known = !rec.cant.is_nan();
     let cant = math::abs(rec.cant);
     let lub = rec.lubricated == 1;
+    let braking = rec.braking_or_zero();
     let mut best: Option<(usize, f64)> = None;
     let mut members = 0u32;
-    // range box: [min, max] of |κ|, v, |c|
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
+    // range box: [min, max] of |κ|, v, |c|, a
+    let mut lo = [f64::INFINITY; 4];
+    let mut hi = [f64::NEG_INFINITY; 4];
     let n = table.curves().min(MAX_CURVES);
     for i in 0..n {
         let Some(info) = table.curve_info(i) else {
             continue;
         };
         let k = info.key;
-        let vals = [math::abs(k.curvature), k.speed, math::abs(k.cant)];
+        let vals = [
+            math::abs(k.curvature),
+            k.speed,
+            math::abs(k.cant),
+            k.braking,
+        ];
         for ((l, h), v) in lo.iter_mut().zip(hi.iter_mut()).zip(vals) {
             *l = l.min(v);
             *h = h.max(v);
@@ -307,6 +354,9 @@ pub fn classify(
         if lub != curve_lubricated(k.lubrication) {
             d2 += p.lubrication_penalty;
         }
+        // Braking: 0 for a record and a curve without braking (d2 unchanged, bit for bit).
+        let da = (braking - vals[3]) / p.braking_scale;
+        d2 += da * da;
         match best {
             Some((_, b)) if d2 > b => {}
             Some((_, b)) if d2 == b => members |= 1u32 << i,
@@ -326,7 +376,8 @@ pub fn classify(
     };
     let out_of_range = outside(kappa, 0, p.curvature_scale)
         || outside(rec.speed, 1, p.speed_scale)
-        || (cant_known && outside(cant, 2, p.cant_scale));
+        || (cant_known && outside(cant, 2, p.cant_scale))
+        || outside(braking, 3, p.braking_scale);
     Ok(Classified {
         curve,
         members,
@@ -717,6 +768,7 @@ const ZERO_PARAMS: EstimatorParams = {
             cant_scale: 0.0,
             lubrication_penalty: 0.0,
             range_margin: 0.0,
+            braking_scale: 0.0,
         },
     }
 };
@@ -1401,6 +1453,7 @@ mod tests {
             curvature,
             cant,
             lubricated,
+            braking: f64::NAN,
         }
     }
 
@@ -1424,6 +1477,20 @@ mod tests {
             (rec(1.0, 30.0, -1.0 / 49.0, 0.0, 0), RecordError::Curvature),
             (rec(1.0, 30.0, 0.0, 0.21, 0), RecordError::Cant),
             (rec(1.0, 30.0, 0.0, 0.0, 2), RecordError::Lubrication),
+            (
+                UsageRecord {
+                    braking: 5.001,
+                    ..rec(1.0, 30.0, 0.0, 0.0, 0)
+                },
+                RecordError::Braking,
+            ),
+            (
+                UsageRecord {
+                    braking: f64::INFINITY,
+                    ..rec(1.0, 30.0, 0.0, 0.0, 0)
+                },
+                RecordError::NonFinite,
+            ),
         ];
         for (r, e) in cases {
             assert_eq!(validate_record(&r), Err(e), "{r:?}");
@@ -1432,5 +1499,19 @@ mod tests {
             validate_record(&rec(0.0, 150.0, 1.0 / 50.0, -0.2, 1)),
             Ok(())
         );
+        for (b, used) in [
+            (f64::NAN, 0.0),
+            (-0.3, 0.0),
+            (0.0, 0.0),
+            (5.0, 5.0),
+            (0.7, 0.7),
+        ] {
+            let r = UsageRecord {
+                braking: b,
+                ..rec(1.0, 30.0, 0.0, 0.0, 0)
+            };
+            assert_eq!(validate_record(&r), Ok(()), "{b}");
+            assert_eq!(r.braking_or_zero(), used);
+        }
     }
 }

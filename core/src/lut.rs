@@ -13,7 +13,7 @@
 //! - the nominal wheelset and track geometry ([`WheelsetGeometry`], [`TrackGeometry`]) used to
 //!   mount the profiles;
 //! - per type curve its [`CurveInfo`] (keys: curvature, speed, cant, rail index, friction,
-//!   lubrication; network weight; sample spacing) and its samples: per sample per wheel one
+//!   lubrication, braking deceleration; network weight; sample spacing) and its samples: per sample per wheel one
 //!   [`WheelRecord`] (eta, yaw, contact count, and per contact `N`, ξ, η, φ, `y_wheel`, `γ` of the
 //!   simulated profile — `y_wheel`/`γ` let the re-detection pair the old contacts with the new
 //!   ones, tread with tread and flange with flange).
@@ -28,9 +28,15 @@
 //! ```text
 //! preamble  16 B  magic "WCLUT\0\r\n" | version u16 | header_len u16 | header CRC-32 u32
 //! header    postcard HeaderBody (units, quantisation, counts, record size, payload len+CRC)
-//! payload   geometry 48 B | rail dir 8 B × rails | curve dir 64 B × curves
+//! payload   geometry 48 B | rail dir 8 B × rails | curve dir 72 B × curves
 //!           | rail points 16 B × points | records (record_size B each, per curve sample-major)
 //! ```
+//!
+//! # Versions
+//! Version 2 (written since the braking deceleration became a type-curve key) appends the
+//! braking deceleration \[m/s²\] as an f64 to every curve-directory entry (72 B instead of
+//! 64 B); nothing else changed. Version-1 tables (64 B entries, no braking) are still read:
+//! their curves have braking 0 ([`Table::version`] tells which one was read).
 //! Records have a fixed size (`21 × w`, `w` = 4 for [`Quantisation::F32`], 8 for
 //! [`Quantisation::F64`]), so [`CurveView::record`] is O(1): `offset + (sample·wheels + wheel)·size`.
 //!
@@ -57,16 +63,23 @@ use crate::wheelset::{TrackGeometry, WheelsetGeometry};
 
 /// The eight magic bytes at offset 0.
 pub const MAGIC: [u8; 8] = *b"WCLUT\0\r\n";
-/// The format version written by [`write()`] and the only one [`Table::parse`] accepts.
-pub const VERSION: u16 = 1;
+/// The format version written by [`write()`]; [`Table::parse`] reads it and
+/// [`OLDEST_VERSION`].
+pub const VERSION: u16 = 2;
+/// The oldest format version [`Table::parse`] still reads (version 1: no braking in the curve
+/// directory, read as braking 0).
+pub const OLDEST_VERSION: u16 = 1;
 /// Bytes of the fixed preamble (magic, version, header length, header CRC).
 pub const PREAMBLE_LEN: usize = 16;
 /// Bytes of the geometry block at the start of the payload.
 pub const GEOMETRY_LEN: usize = 48;
 /// Bytes of one rail-directory entry (point count u32, payload offset u32).
 pub const RAIL_DIR_LEN: usize = 8;
-/// Bytes of one curve-directory entry.
-pub const CURVE_DIR_LEN: usize = 64;
+/// Bytes of one curve-directory entry (version 2: the version-1 entry plus the braking
+/// deceleration f64).
+pub const CURVE_DIR_LEN: usize = 72;
+/// Bytes of one curve-directory entry of a version-1 table.
+pub const CURVE_DIR_LEN_V1: usize = 64;
 /// Bytes of one rail point (`y`, `z` as f64).
 pub const RAIL_POINT_LEN: usize = 16;
 /// Values per record besides the contact count: eta, yaw, and 6 per contact slot.
@@ -94,6 +107,8 @@ pub mod limits {
     pub const CANT: f64 = 0.3;
     /// Largest friction coefficient (must be > 0).
     pub const FRICTION: f64 = 2.0;
+    /// Largest braking deceleration \[m/s²\] (must be ≥ 0).
+    pub const BRAKING: f64 = 10.0;
     /// Largest sample spacing \[m\] (must be > 0).
     pub const SAMPLE_SPACING: f64 = 100.0;
     /// Largest |eta| \[m\].
@@ -172,7 +187,7 @@ pub enum LutError {
     },
     /// The first eight bytes are not [`MAGIC`].
     BadMagic,
-    /// A version other than [`VERSION`].
+    /// A version other than [`OLDEST_VERSION`]`..=`[`VERSION`].
     UnsupportedVersion {
         /// Version found.
         found: u16,
@@ -285,7 +300,7 @@ impl core::fmt::Display for LutError {
             BadMagic => write!(f, "not a wearcore look-up table (bad magic at offset 0)"),
             UnsupportedVersion { found } => write!(
                 f,
-                "unsupported table version {found} at offset 8 (this build reads version {VERSION})"
+                "unsupported table version {found} at offset 8 (this build reads versions {OLDEST_VERSION} to {VERSION})"
             ),
             HeaderCrc { stored, computed } => write!(
                 f,
@@ -450,6 +465,9 @@ fn check_info(info: &CurveInfo, rails: usize) -> Option<&'static str> {
     }
     if !(k.friction.is_finite() && k.friction > 0.0 && k.friction <= limits::FRICTION) {
         return Some("friction");
+    }
+    if !(k.braking.is_finite() && k.braking >= 0.0 && k.braking <= limits::BRAKING) {
+        return Some("braking");
     }
     if !(info.weight.is_finite() && (0.0..=1.0).contains(&info.weight)) {
         return Some("weight");
@@ -791,6 +809,7 @@ pub fn write(
         o.u32(c.samples() as u32)?;
         o.u32(at as u32)?;
         o.u32(0)?;
+        o.f64(k.braking)?;
         at += c.samples() * spec.wheels * q.record_size();
     }
     // Rail points.
@@ -904,6 +923,10 @@ fn check_rail_points(
 pub struct Table<'a> {
     /// The payload (after preamble and header).
     payload: &'a [u8],
+    /// Format version read (1 or 2).
+    version: u16,
+    /// Bytes of one curve-directory entry of that version.
+    dir_len: usize,
     /// Offset of the payload in the table.
     payload_offset: usize,
     header_len: usize,
@@ -921,6 +944,7 @@ impl core::fmt::Debug for Table<'_> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Table")
             .field("len", &self.len())
+            .field("version", &self.version)
             .field("quantisation", &self.quantisation)
             .field("wheels", &self.wheels)
             .field("rails", &self.rails)
@@ -936,6 +960,8 @@ impl<'a> Table<'a> {
     pub const fn empty() -> Self {
         Table {
             payload: &[],
+            version: VERSION,
+            dir_len: CURVE_DIR_LEN,
             payload_offset: 0,
             header_len: 0,
             quantisation: Quantisation::F64,
@@ -957,8 +983,9 @@ impl<'a> Table<'a> {
         }
     }
 
-    /// Parses and validates a table: magic, version, header CRC and fields, payload length and
-    /// CRC, geometry, every rail point, every curve description and every record.
+    /// Parses and validates a table: magic, version ([`OLDEST_VERSION`]`..=`[`VERSION`]),
+    /// header CRC and fields, payload length and CRC, geometry, every rail point, every curve
+    /// description and every record.
     pub fn parse(bytes: &'a [u8]) -> Result<Table<'a>, LutError> {
         let got = bytes.len();
         let trunc = |needed: usize| LutError::Truncated { needed, got };
@@ -967,9 +994,11 @@ impl<'a> Table<'a> {
             return Err(LutError::BadMagic);
         }
         let version = rd_u16(bytes, 8).ok_or(trunc(10))?;
-        if version != VERSION {
-            return Err(LutError::UnsupportedVersion { found: version });
-        }
+        let dir_len = match version {
+            OLDEST_VERSION => CURVE_DIR_LEN_V1,
+            VERSION => CURVE_DIR_LEN,
+            _ => return Err(LutError::UnsupportedVersion { found: version }),
+        };
         let header_len = rd_u16(bytes, 10).ok_or(trunc(12))? as usize;
         let header_crc = rd_u32(bytes, 12).ok_or(trunc(PREAMBLE_LEN))?;
         let payload_offset = PREAMBLE_LEN + header_len;
@@ -1023,7 +1052,7 @@ impl<'a> Table<'a> {
         if computed != stored {
             return Err(LutError::PayloadCrc { stored, computed });
         }
-        let dir_end = GEOMETRY_LEN + RAIL_DIR_LEN * rails + CURVE_DIR_LEN * curves;
+        let dir_end = GEOMETRY_LEN + RAIL_DIR_LEN * rails + dir_len * curves;
         if payload_len < dir_end {
             return Err(LutError::PayloadLength {
                 declared: payload_len,
@@ -1049,6 +1078,8 @@ impl<'a> Table<'a> {
         }
         let table = Table {
             payload,
+            version,
+            dir_len,
             payload_offset,
             header_len,
             quantisation: q,
@@ -1094,7 +1125,7 @@ impl<'a> Table<'a> {
         // Curves: contiguous records, valid descriptions and records.
         let rs = q.record_size();
         for i in 0..curves {
-            let d = GEOMETRY_LEN + RAIL_DIR_LEN * rails + CURVE_DIR_LEN * i;
+            let d = GEOMETRY_LEN + RAIL_DIR_LEN * rails + dir_len * i;
             let off = payload_offset + d;
             let bad = |field| LutError::Curve {
                 curve: i,
@@ -1168,10 +1199,15 @@ impl<'a> Table<'a> {
         if i >= self.curves {
             return None;
         }
-        let d = GEOMETRY_LEN + RAIL_DIR_LEN * self.rails + CURVE_DIR_LEN * i;
+        let d = GEOMETRY_LEN + RAIL_DIR_LEN * self.rails + self.dir_len * i;
         let p = self.payload;
         let f = |k: usize| rd_f64(p, d + 8 * k);
         let lub = rd::<2>(p, d + 50)?;
+        let braking = if self.version >= 2 {
+            rd_f64(p, d + 64)?
+        } else {
+            0.0
+        };
         let info = CurveInfo {
             key: TypeCurveKey {
                 curvature: f(0)?,
@@ -1180,6 +1216,7 @@ impl<'a> Table<'a> {
                 friction: f(3)?,
                 rail: rd_u16(p, d + 48)?,
                 lubrication: [lub_from(lub[0])?, lub_from(lub[1])?],
+                braking,
             },
             weight: f(4)?,
             sample_spacing: f(5)?,
@@ -1189,9 +1226,10 @@ impl<'a> Table<'a> {
         Some((info, samples, start))
     }
 
-    /// Format version.
+    /// Format version of the parsed bytes (1 or [`VERSION`]; a version-1 table's curves have
+    /// braking 0).
     pub fn version(&self) -> u16 {
-        VERSION
+        self.version
     }
     /// Unit system.
     pub fn units(&self) -> Units {
@@ -1310,9 +1348,9 @@ impl<'a> Table<'a> {
         (0..self.curves).find(|&i| self.curve_info(i).map(|c| c.key) == Some(*key))
     }
 
-    /// Index of the curve whose key matches `key` in rail, lubrication and friction/speed/cant
-    /// within `rel_tol` (relative, or absolute below 1) and whose curvature is nearest; `None`
-    /// if no curve matches the discrete fields.
+    /// Index of the curve whose key matches `key` in rail, lubrication and
+    /// friction/speed/cant/braking within `rel_tol` (relative, or absolute below 1) and whose
+    /// curvature is nearest; `None` if no curve matches the discrete fields.
     pub fn find_nearest(&self, key: &TypeCurveKey, rel_tol: f64) -> Option<usize> {
         let close = |a: f64, b: f64| {
             let d = a - b;
@@ -1330,6 +1368,7 @@ impl<'a> Table<'a> {
                 || !close(k.speed, key.speed)
                 || !close(k.cant, key.cant)
                 || !close(k.friction, key.friction)
+                || !close(k.braking, key.braking)
             {
                 continue;
             }
@@ -1439,8 +1478,12 @@ mod tests {
             rail: 0,
             friction: 0.4,
             lubrication: [Lubrication::Dry, Lubrication::Natural],
+            braking: 0.0,
         }
     }
+
+    /// Braking deceleration of the third curve of [`build`] \[m/s²\].
+    const BRAKING_2: f64 = 0.75;
 
     /// Deterministic pseudo-random records (xorshift), 1–3 contacts, irrational-looking values.
     fn records(seed: u64, samples: usize, wheels: usize) -> Vec<WheelRecord> {
@@ -1493,8 +1536,12 @@ mod tests {
         };
         let infos: Vec<CurveInfo> = [0.0, 1.0 / 300.0, -1.0 / 600.0]
             .iter()
-            .map(|&k| CurveInfo {
-                key: key(k),
+            .enumerate()
+            .map(|(i, &k)| CurveInfo {
+                key: TypeCurveKey {
+                    braking: if i == 2 { BRAKING_2 } else { 0.0 },
+                    ..key(k)
+                },
                 weight: 1.0 / 3.0,
                 sample_spacing: 2.89,
             })
@@ -1528,7 +1575,9 @@ mod tests {
         for q in [Quantisation::F64, Quantisation::F32] {
             let (buf, recs, infos) = build(q);
             let t = Table::parse(&buf).unwrap();
+            assert_eq!(t.version(), VERSION);
             assert_eq!(t.curves(), 3);
+            assert_eq!(t.curve_info(2).unwrap().key.braking, BRAKING_2);
             assert_eq!(t.wheels(), 4);
             assert_eq!(t.wheelset(), WheelsetGeometry::default());
             assert_eq!(t.track(), TrackGeometry::default());
@@ -1732,11 +1781,21 @@ mod tests {
         patch_header(&mut b, |h| h.curves = 2);
         assert!(Table::parse(&b).is_err());
         let mut b = buf.clone();
-        b[8] = 2;
+        b[8] = 3;
         assert_eq!(
             Table::parse(&b).unwrap_err(),
-            LutError::UnsupportedVersion { found: 2 }
+            LutError::UnsupportedVersion { found: 3 }
         );
+        let mut b = buf.clone();
+        b[8] = 0;
+        assert_eq!(
+            Table::parse(&b).unwrap_err(),
+            LutError::UnsupportedVersion { found: 0 }
+        );
+        // A version-2 table relabelled as version 1 (64-byte directory entries) is rejected.
+        let mut b = buf.clone();
+        b[8] = 1;
+        assert!(Table::parse(&b).is_err());
         let mut b = buf.clone();
         b[0] = b'X';
         assert_eq!(Table::parse(&b).unwrap_err(), LutError::BadMagic);
@@ -1826,7 +1885,23 @@ mod tests {
         k.lubrication = [Lubrication::Dry; 2];
         assert_eq!(t.find(&k), None);
         assert_eq!(t.find_nearest(&key(1.0 / 280.0), 1e-9), Some(1));
-        assert_eq!(t.find_nearest(&key(-1.0 / 500.0), 1e-9), Some(2));
+        // Braking is a key dimension: without it the nearest curvature among the curves of
+        // braking 0 wins, with it the braking curve.
+        assert_eq!(t.find_nearest(&key(-1.0 / 500.0), 1e-9), Some(0));
+        let kb = TypeCurveKey {
+            braking: BRAKING_2,
+            ..key(-1.0 / 500.0)
+        };
+        assert_eq!(t.find_nearest(&kb, 1e-9), Some(2));
+        assert_eq!(t.find(&kb), None);
+        assert_eq!(
+            t.find(&TypeCurveKey {
+                braking: BRAKING_2,
+                ..key(-1.0 / 600.0)
+            }),
+            Some(2)
+        );
+        assert_eq!(t.find(&key(-1.0 / 600.0)), None);
         assert_eq!(t.find_nearest(&key(1e-5), 1e-9), Some(0));
         assert_eq!(t.find_nearest(&k, 1e-9), None);
         let mut k = key(0.0);
@@ -1880,7 +1955,10 @@ mod tests {
         };
         let recs = [rec];
         let info = CurveInfo {
-            key: key(1.0 / 500.0),
+            key: TypeCurveKey {
+                braking: 0.25,
+                ..key(1.0 / 500.0)
+            },
             weight: 1.0,
             sample_spacing: 2.89,
         };
@@ -1893,11 +1971,11 @@ mod tests {
         let n = write(&mut buf, &spec, &[&v]).unwrap();
         let b = &buf[..n];
         assert_eq!(&b[0..8], b"WCLUT\0\r\n");
-        assert_eq!(u16::from_le_bytes([b[8], b[9]]), 1);
+        assert_eq!(u16::from_le_bytes([b[8], b[9]]), 2);
         let hl = u16::from_le_bytes([b[10], b[11]]) as usize;
         // Header: units 0, F32 = 1, contacts 3, wheels 1, rails 1, curves 1, record 84 (varint
-        // 0x54), payload len 268 = 48 + 8 + 64 + 64 + 84 (varint 0x8C 0x02), CRC 4 raw bytes.
-        assert_eq!(&b[16..25], &[0, 1, 3, 1, 1, 1, 84, 0x8C, 0x02]);
+        // 0x54), payload len 276 = 48 + 8 + 72 + 64 + 84 (varint 0x94 0x02), CRC 4 raw bytes.
+        assert_eq!(&b[16..25], &[0, 1, 3, 1, 1, 1, 84, 0x94, 0x02]);
         assert_eq!(hl, 13);
         let p0 = 16 + hl;
         let f64_at = |o: usize| f64::from_le_bytes(b[p0 + o..p0 + o + 8].try_into().unwrap());
@@ -1906,7 +1984,7 @@ mod tests {
         assert_eq!(f64_at(0), 1.360);
         assert_eq!(f64_at(40), math_atan_1_40());
         assert_eq!(u32_at(48), 4); // rail 0: points
-        assert_eq!(u32_at(52), 48 + 8 + 64); // rail 0: offset
+        assert_eq!(u32_at(52), 48 + 8 + 72); // rail 0: offset
         let c = 56;
         assert_eq!(f64_at(c), 1.0 / 500.0);
         assert_eq!(f64_at(c + 8), 20.0);
@@ -1916,9 +1994,11 @@ mod tests {
         assert_eq!(f64_at(c + 40), 2.89);
         assert_eq!(&b[p0 + c + 48..p0 + c + 52], &[0, 0, 0, 2]); // rail u16, lub dry/natural
         assert_eq!(u32_at(c + 52), 1); // samples
-        let r0 = 48 + 8 + 64 + 4 * 16;
+        let r0 = 48 + 8 + 72 + 4 * 16;
         assert_eq!(u32_at(c + 56), r0 as u32); // records offset
-        assert_eq!(f64_at(120 + 16), -0.01); // second rail point y
+        assert_eq!(u32_at(c + 60), 0); // reserved
+        assert_eq!(f64_at(c + 64), 0.25); // braking (version 2)
+        assert_eq!(f64_at(128 + 16), -0.01); // second rail point y
         assert_eq!(&b[p0 + r0..p0 + r0 + 4], &[1, 0, 0, 0]);
         assert_eq!(f32_at(r0 + 4), 0.001f32);
         assert_eq!(f32_at(r0 + 8), -0.0005f32);
@@ -1938,7 +2018,7 @@ mod tests {
         crate::math::atan(1.0 / 40.0)
     }
 
-    const GOLDEN_CRC: u32 = 0xEC89_248B;
+    const GOLDEN_CRC: u32 = 0x25C0_BA70;
 
     /// Random corruption that passes the CRCs (they are recomputed) reaches the value checks:
     /// parsing never panics, and a table that still parses yields only valid records.
@@ -1987,5 +2067,173 @@ mod tests {
             b[12..16].copy_from_slice(&c.to_le_bytes());
             let _ = Table::parse(&b);
         }
+    }
+    /// The version-1 encoding of a version-2 table, byte for byte as the version-1 writer
+    /// produced it: 64-byte curve-directory entries (the braking f64 dropped), every rail-points
+    /// and records offset 8 bytes per curve lower, version 1, payload length and both CRCs
+    /// recomputed.
+    fn to_v1(buf: &[u8]) -> Vec<u8> {
+        let t = Table::parse(buf).unwrap();
+        let hl = u16::from_le_bytes([buf[10], buf[11]]) as usize;
+        let payload = &buf[16 + hl..];
+        let (rails, curves) = (t.rails(), t.curves());
+        let shift = ((CURVE_DIR_LEN - CURVE_DIR_LEN_V1) * curves) as u32;
+        let mut p = payload[..GEOMETRY_LEN].to_vec();
+        for i in 0..rails {
+            let d = GEOMETRY_LEN + RAIL_DIR_LEN * i;
+            p.extend_from_slice(&payload[d..d + 4]);
+            let off = u32::from_le_bytes(payload[d + 4..d + 8].try_into().unwrap());
+            p.extend_from_slice(&(off - shift).to_le_bytes());
+        }
+        for i in 0..curves {
+            let d = GEOMETRY_LEN + RAIL_DIR_LEN * rails + CURVE_DIR_LEN * i;
+            p.extend_from_slice(&payload[d..d + 56]);
+            let off = u32::from_le_bytes(payload[d + 56..d + 60].try_into().unwrap());
+            p.extend_from_slice(&(off - shift).to_le_bytes());
+            p.extend_from_slice(&payload[d + 60..d + 64]);
+        }
+        let dir_end = GEOMETRY_LEN + RAIL_DIR_LEN * rails + CURVE_DIR_LEN * curves;
+        p.extend_from_slice(&payload[dir_end..]);
+        let (mut body, _) = postcard::take_from_bytes::<HeaderBody>(&buf[16..16 + hl]).unwrap();
+        body.payload_len = p.len() as u32;
+        body.payload_crc = crc32(&p).to_le_bytes();
+        let mut h = [0u8; MAX_HEADER_LEN];
+        let n = postcard::to_slice(&body, &mut h).unwrap().len();
+        let mut out = MAGIC.to_vec();
+        out.extend_from_slice(&1u16.to_le_bytes());
+        out.extend_from_slice(&(n as u16).to_le_bytes());
+        out.extend_from_slice(&crc32(&h[..n]).to_le_bytes());
+        out.extend_from_slice(&h[..n]);
+        out.extend_from_slice(&p);
+        out
+    }
+
+    /// Version-1 tables stay readable: every curve has braking 0, everything else (keys,
+    /// weights, records bit for bit, rails) is the version-2 table's; truncation and bit flips
+    /// of a version-1 table are errors as for version 2.
+    #[test]
+    fn version_1_tables_read_with_braking_zero() {
+        for q in [Quantisation::F64, Quantisation::F32] {
+            let (buf, _, infos) = build(q);
+            let t2 = Table::parse(&buf).unwrap();
+            let v1 = to_v1(&buf);
+            assert_eq!(v1.len(), buf.len() - 8 * infos.len());
+            let t1 = Table::parse(&v1).unwrap();
+            assert_eq!(t1.version(), 1);
+            assert_eq!(t1.curves(), 3);
+            assert_eq!(t1.rails(), 1);
+            assert!(t1.rail_points(0).unwrap().eq(t2.rail_points(0).unwrap()));
+            for (i, info) in infos.iter().enumerate() {
+                let (a, b) = (t1.curve(i).unwrap(), t2.curve(i).unwrap());
+                let want = CurveInfo {
+                    key: TypeCurveKey {
+                        braking: 0.0,
+                        ..info.key
+                    },
+                    ..*info
+                };
+                assert_eq!(a.info(), want);
+                assert_eq!(a.samples(), b.samples());
+                for sm in 0..a.samples() {
+                    for w in 0..4 {
+                        assert_eq!(a.record(w, sm), b.record(w, sm));
+                    }
+                }
+            }
+            // The braking curve of version 2 is a braking-0 curve in version 1.
+            assert_eq!(t1.find(&key(-1.0 / 600.0)), Some(2));
+            assert_eq!(t2.find(&key(-1.0 / 600.0)), None);
+        }
+        let v1 = to_v1(&build(Quantisation::F32).0);
+        for n in 0..v1.len() {
+            assert!(Table::parse(&v1[..n]).is_err(), "v1 length {n}");
+        }
+        let mut b = v1.clone();
+        for i in 0..b.len() {
+            b[i] ^= 0x10;
+            assert!(Table::parse(&b).is_err(), "v1 byte {i}");
+            b[i] ^= 0x10;
+        }
+        // Relabelled as version 2 the 64-byte directory no longer fits.
+        let mut b = v1.clone();
+        b[8] = 2;
+        assert!(Table::parse(&b).is_err());
+    }
+
+    /// The braking deceleration is checked like the other keys (writer and reader).
+    #[test]
+    fn braking_out_of_range_is_rejected() {
+        let (buf, _, _) = build(Quantisation::F64);
+        let at = GEOMETRY_LEN + RAIL_DIR_LEN + CURVE_DIR_LEN + 64;
+        for v in [-0.1, f64::NAN, f64::INFINITY, limits::BRAKING * 1.01] {
+            let mut b = buf.clone();
+            patch_payload(&mut b, at, &v.to_le_bytes());
+            assert!(
+                matches!(
+                    Table::parse(&b).unwrap_err(),
+                    LutError::Curve {
+                        curve: 1,
+                        field: "braking",
+                        ..
+                    }
+                ),
+                "{v}"
+            );
+        }
+        let (y, z) = rail();
+        let rails = [RailPoints { y: &y, z: &z }];
+        let spec = TableSpec {
+            wheelset: WheelsetGeometry::default(),
+            track: TrackGeometry::default(),
+            rails: &rails,
+            wheels: 1,
+            quantisation: Quantisation::F64,
+        };
+        let recs = [WheelRecord::default()];
+        let v = SliceSamples {
+            info: CurveInfo {
+                key: TypeCurveKey {
+                    braking: -1.0,
+                    ..key(0.0)
+                },
+                weight: 1.0,
+                sample_spacing: 2.89,
+            },
+            wheels: 1,
+            records: &recs,
+        };
+        let mut out = vec![0u8; 4096];
+        assert!(matches!(
+            write(&mut out, &spec, &[&v]),
+            Err(LutError::Curve {
+                field: "braking",
+                ..
+            })
+        ));
+        // Two curves that differ only in braking are distinct keys.
+        let w = SliceSamples {
+            info: CurveInfo {
+                key: TypeCurveKey {
+                    braking: 0.5,
+                    ..key(0.0)
+                },
+                ..v.info
+            },
+            ..v
+        };
+        let z0 = SliceSamples {
+            info: CurveInfo {
+                key: key(0.0),
+                ..v.info
+            },
+            ..v
+        };
+        let n = write(&mut out, &spec, &[&z0, &w]).unwrap();
+        let t = Table::parse(&out[..n]).unwrap();
+        assert_eq!(t.curve_info(1).unwrap().key.braking, 0.5);
+        assert!(matches!(
+            write(&mut out, &spec, &[&w, &w]),
+            Err(LutError::DuplicateKey { curve: 1, first: 0 })
+        ));
     }
 }

@@ -73,6 +73,12 @@ pub struct TypeCurveKey {
     pub friction: f64,
     /// Lubrication per rail side `[left, right]`.
     pub lubrication: [Lubrication; 2],
+    /// Braking deceleration of the vehicle by its own (disc) brakes \[m/s²\] (≥ 0; 0 = no
+    /// braking, the free-rolling coach). Two curves that differ only in braking are distinct
+    /// keys. Absent in serialised keys of older versions (and in version-1 look-up tables):
+    /// 0.
+    #[serde(default)]
+    pub braking: f64,
 }
 
 /// Everything the wear step needs to know of one type curve besides its samples.
@@ -148,6 +154,7 @@ mod tests {
                 rail: 0,
                 friction: 0.3,
                 lubrication: [Lubrication::Natural; 2],
+                braking: 0.0,
             },
             weight: 1.0,
             sample_spacing: 2.89,

@@ -1696,6 +1696,7 @@ mod tests {
                 rail: 0,
                 friction: 0.3,
                 lubrication: [lub; 2],
+                braking: 0.0,
             },
             weight,
             sample_spacing: 2.89,

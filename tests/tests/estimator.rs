@@ -525,6 +525,7 @@ fn classification_by_the_metric() {
         curvature: k,
         cant: c,
         lubricated: l,
+        braking: f64::NAN,
     };
     // R400 on the rail mix (curves 0 and 1): a tie, split by weight
     let c = classify(&t, &r(1.0 / 400.0, 70.0 / 3.6, 0.1, 1), &p).unwrap();
@@ -581,6 +582,7 @@ fn carry_over_loses_nothing() {
             curvature: -1.0 / 400.0,
             cant: 0.1,
             lubricated: 1,
+            braking: f64::NAN,
         };
         let flush = UsageRecord {
             distance: 0.0,
@@ -588,6 +590,7 @@ fn carry_over_loses_nothing() {
             curvature: 0.0,
             cant: f64::NAN,
             lubricated: 0,
+            braking: f64::NAN,
         };
         let mut records = vec![r400];
         records.extend(std::iter::repeat_n(flush, 6));
@@ -824,6 +827,7 @@ fn wild_records_never_panic_or_corrupt() {
                 curvature: curv[pick(curv.len())],
                 cant: cant[pick(cant.len())],
                 lubricated: lub[pick(lub.len())],
+                braking: f64::NAN,
             };
             let nb = est.save(1, &mut before).unwrap();
             let rb = est.rejected();
@@ -880,6 +884,7 @@ fn a_failed_push_changes_nothing() {
             curvature: 0.0,
             cant: 0.0,
             lubricated: 0,
+            braking: f64::NAN,
         };
         let (mut a, mut b) = (vec![0u8; 100_000], vec![0u8; 100_000]);
         let na = est.save(1, &mut a).unwrap();

@@ -137,6 +137,7 @@ static wc_record *read_replay(const char *path, size_t *count) {
                 r.curvature_per_m = field(f[2], fe[2]);
                 r.cant_m = field(f[3], fe[3]);
                 r.lubricated = (lub >= 0.0 && lub <= 255.0) ? (uint8_t)lub : 255;
+                r.braking_mps2 = NAN; /* the replay has no braking: unknown */
                 recs[n++] = r;
             } else {
                 fprintf(stderr, "replay: bad line\n");
@@ -305,7 +306,7 @@ static int run(char **argv) {
     int32_t len_a = 0, len_b = 0;
     size_t half = n_recs / 2;
     uint32_t counts[3] = {0, 0, 0};
-    uint32_t reasons[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    uint32_t reasons[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     uint32_t steps_at_half = 0;
     repaint(); /* the loop's peak: the pushes (and one status and save half way) */
     for (size_t i = 0; i < n_recs; i++) {
@@ -330,9 +331,9 @@ static int run(char **argv) {
             CHECK(ev.step_distance_m > 0.0 && ev.step_max_depth_m > 0.0, "step report");
         }
         if (e == WC_EVENT_REJECTED) {
-            CHECK(ev.reject_reason > 0 && ev.reject_reason < 8 && ev.curve == -1, "reject reason %d",
+            CHECK(ev.reject_reason > 0 && ev.reject_reason < 9 && ev.curve == -1, "reject reason %d",
                   (int)ev.reject_reason);
-            if (ev.reject_reason > 0 && ev.reject_reason < 8) reasons[ev.reject_reason]++;
+            if (ev.reject_reason > 0 && ev.reject_reason < 9) reasons[ev.reject_reason]++;
         }
         if (e == WC_EVENT_ACCUMULATED) {
             CHECK(ev.curve >= 0, "curve %d", (int)ev.curve);
@@ -356,7 +357,7 @@ static int run(char **argv) {
            (int)st.conicity_code, st.conicity);
     printf("events accumulated %u wear_step %u rejected %u\n", counts[0], counts[1], counts[2]);
     printf("reject_reasons");
-    for (int r = 1; r < 8; r++) printf(" %u", reasons[r]);
+    for (int r = 1; r < 9; r++) printf(" %u", reasons[r]);
     printf("\n");
     CHECK(st.steps == counts[1], "steps %u vs events %u", st.steps, counts[1]);
     CHECK(st.rejected == counts[2], "rejected %u vs events %u", st.rejected, counts[2]);

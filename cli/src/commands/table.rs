@@ -72,8 +72,9 @@ pub struct FromMbsArgs {
     pub rail: Vec<PathBuf>,
     /// One type curve (repeatable):
     /// `mbs=CSV,radius=R|straight,speed=KMH[,cant=MM][,friction=MU][,lub=L[/R]][,rail=I]`
-    /// `[,weight=W][,spacing=M][,from=M][,to=M]` — radius in m (negative: curve to the right),
-    /// lubrication `dry|natural|manmade` (one value for both rails or left/right), weight the
+    /// `[,braking=MS2][,weight=W][,spacing=M][,from=M][,to=M]` — radius in m (negative: curve to
+    /// the right), braking the deceleration in m/s² (default 0), lubrication
+    /// `dry|natural|manmade` (one value for both rails or left/right), weight the
     /// network share (default: equal shares), spacing the sample length (default: the CSV's mean
     /// sample spacing), from/to a running-distance window of the CSV in m.
     #[arg(long, value_name = "SPEC", required = true)]
@@ -245,6 +246,8 @@ pub struct CurveEntry {
     pub friction: f64,
     /// Lubrication `[left, right]`.
     pub lubrication: [&'static str; 2],
+    /// Braking deceleration \[m/s²\] (0 = none; always 0 in a version-1 table).
+    pub braking_ms2: f64,
     /// Network weight.
     pub weight: f64,
     /// Running distance per sample.
@@ -285,6 +288,7 @@ pub fn table_info(file: &Path, t: &Table) -> TableInfo {
                     lubrication_name(k.lubrication[0]),
                     lubrication_name(k.lubrication[1]),
                 ],
+                braking_ms2: k.braking,
                 weight: info.weight,
                 sample_spacing_m: info.sample_spacing,
                 samples: v.samples(),
@@ -362,10 +366,10 @@ fn info(a: &InfoArgs) -> Result<()> {
             num(r.y_max_mm, 3)
         );
     }
-    s += "curve,radius_m,speed_km_h,cant_mm,rail,friction,lubrication,weight,sample_spacing_m,samples,bytes\n";
+    s += "curve,radius_m,speed_km_h,cant_mm,rail,friction,lubrication,braking_ms2,weight,sample_spacing_m,samples,bytes\n";
     for c in &i.curves {
         s += &format!(
-            "{},{},{},{},{},{},{}/{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{}/{},{},{},{},{},{}\n",
             c.index,
             c.radius_m.map_or("straight".to_string(), |r| num(r, 3)),
             num(c.speed_km_h, 3),
@@ -374,6 +378,7 @@ fn info(a: &InfoArgs) -> Result<()> {
             num(c.friction, 4),
             c.lubrication[0],
             c.lubrication[1],
+            num(c.braking_ms2, 4),
             num(c.weight, 6),
             num(c.sample_spacing_m, 4),
             c.samples,
@@ -438,6 +443,7 @@ pub fn parse_curve_spec(text: &str) -> Result<CurveSpec> {
     let mut friction = 0.4;
     let mut lub = [Lubrication::Dry; 2];
     let mut rail = 0u16;
+    let mut braking = 0.0;
     let mut weight = None;
     let mut spacing = None;
     let mut window = (f64::NEG_INFINITY, f64::INFINITY);
@@ -484,12 +490,18 @@ pub fn parse_curve_spec(text: &str) -> Result<CurveSpec> {
                     .parse()
                     .map_err(|_| anyhow!("`rail`: expected an index, found `{v}`"))?
             }
+            "braking" => {
+                braking = number()?;
+                if braking < 0.0 {
+                    bail!("`braking`: expected a deceleration >= 0 m/s², found `{v}`");
+                }
+            }
             "weight" => weight = Some(number()?),
             "spacing" => spacing = Some(number()?),
             "from" => window.0 = number()?,
             "to" => window.1 = number()?,
             _ => bail!(
-                "unknown key `{k}` (keys mbs, radius, speed, cant, friction, lub, rail, weight, spacing, from, to)"
+                "unknown key `{k}` (keys mbs, radius, speed, cant, friction, lub, rail, braking, weight, spacing, from, to)"
             ),
         }
     }
@@ -502,6 +514,7 @@ pub fn parse_curve_spec(text: &str) -> Result<CurveSpec> {
             rail,
             friction,
             lubrication: lub,
+            braking,
         },
         weight,
         spacing,

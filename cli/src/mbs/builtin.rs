@@ -1,7 +1,7 @@
 //! The built-in coach model as the MBS of a simulation set (docs/simulation.md): contact
 //! geometry table from the in-memory wheel profile and the mounted rail, one creep-force table
 //! per process (built once per grid, shared by all cases), the case's type curve as a **left**
-//! curve, its friction, irregularity and seed.
+//! curve, its friction, braking ([`SimOptions::braking`]), irregularity and seed.
 
 use std::sync::OnceLock;
 
@@ -106,9 +106,12 @@ pub fn run(
         creep,
         material: set.material.material(),
     };
+    // Braking (docs/simulation.md "Braking"): the case's deceleration as a brake torque on
+    // every wheelset at the curve's constant speed; 0 = free rolling, bit for bit.
     let so = SimOptions {
         step: opts.step,
         sample_spacing: set.sample_length,
+        braking: case.braking(),
         ..SimOptions::default()
     };
     simulate(&params, &layout, irregularity.as_ref(), tables, &so)

@@ -9,7 +9,9 @@
 //!
 //! Placeholders: `{wheel}` (profile path of all wheels; an error with per-wheel profiles),
 //! `{wheel_1L}` … `{wheel_4R}` (profile path of one wheel; with one profile for all wheels they
-//! all name `wheel.prw`), `{rail}` (rail file of the case, absolute),
+//! all name `wheel.prw`), `{braking}` (the case's braking deceleration by the vehicle's own
+//! brakes, m/s², `0` without braking: the tool applies the brake torque at the curve's
+//! speed), `{rail}` (rail file of the case, absolute),
 //! `{inclination}` (rail inclination to apply, rad; 0 for a canted file), `{radius}` (m or
 //! `straight`), `{speed}` (km/h), `{cant}` (mm), `{friction}`, `{length}` (m of circular curve),
 //! `{curve}` (case name), `{out}` (the CSV wearcore reads), `{seed}`, `{irregularity}`
@@ -34,7 +36,7 @@ use crate::sim::vehicle::{SampleRecord, WHEEL_NAMES};
 use crate::simset::{Case, ExternalMbs, IrregularitySpec, ProfileFormat, SimSet};
 
 /// The placeholders a command template may use.
-pub const PLACEHOLDERS: [&str; 20] = [
+pub const PLACEHOLDERS: [&str; 21] = [
     "wheel",
     "wheel_1L",
     "wheel_1R",
@@ -44,6 +46,7 @@ pub const PLACEHOLDERS: [&str; 20] = [
     "wheel_3R",
     "wheel_4L",
     "wheel_4R",
+    "braking",
     "rail",
     "inclination",
     "radius",
@@ -193,6 +196,7 @@ pub fn run(
         let p = if per_wheel { &paths[i] } else { &paths[0] };
         values.push((name, p.display().to_string()));
     }
+    values.push(("braking", format!("{}", case.braking())));
     values.extend([
         ("wheel", paths[0].display().to_string()),
         ("rail", absolute(&rail.spec.path).display().to_string()),

@@ -104,6 +104,7 @@ pub fn stability_run(
         end: Some(opts.distance),
         sample_spacing: Some(0.5),
         initial_lateral: [opts.disturbance; 4],
+        ..SimOptions::default()
     };
     let (previous, amplitude) = match simulate(params, &layout, None, tables, &sim) {
         Ok(recs) => {

@@ -39,7 +39,9 @@
 //! * `φ = −sin γ / r_s + σ (ψ̇/V + κ) cos γ`,
 //!
 //! with the lateral arm `b = b0 + y_wheel` and the spin radius `r_s = V/Ω` of the freely rolling
-//! wheelset (pitch equilibrium `Σ r_i Fx_i = 0` over its contacts, solved per evaluation); creep forces by [`CreepTable::lookup`] with the Hertz
+//! wheelset (pitch equilibrium `Σ r_i Fx_i = 0` over its contacts, solved per evaluation; with
+//! braking, [`SimOptions::braking`], the braked wheelset's spin solves `Σ Fx_i = −m_tot a/4`
+//! instead, docs/simulation.md "Braking"); creep forces by [`CreepTable::lookup`] with the Hertz
 //! semi-axes `a = a1 N^{1/3}`, `b = b1 N^{1/3}`. Derivation and sign checks: docs/simulation.md.
 //! Track-frame forces on the wheelset: lateral `−σ N sin γ + σ F_y cos γ`, yaw moment
 //! `−σ b F_x + σ M_z cos γ`.
@@ -412,6 +414,9 @@ pub struct SimOptions {
     /// Initial lateral displacement of the wheelsets 1…4 \[m\] (default 0; a disturbance for
     /// stability runs, [`critical_speed`](super::stability::critical_speed)).
     pub initial_lateral: [f64; 4],
+    /// Braking deceleration by the coach's disc brakes \[m/s²\] (default 0 = free rolling;
+    /// [`Vehicle::with_braking`]). Quasi-steady: the speed stays the layout's.
+    pub braking: f64,
 }
 
 impl Default for SimOptions {
@@ -422,6 +427,7 @@ impl Default for SimOptions {
             end: None,
             sample_spacing: None,
             initial_lateral: [0.0; 4],
+            braking: 0.0,
         }
     }
 }
@@ -479,8 +485,14 @@ pub struct WheelsetResult {
     /// Spin radius `r_s = V/Ω` of the freely rolling wheelset \[m\] (pitch equilibrium).
     pub spin_radius: f64,
     /// Secant slope `dΣrFx/du` of the last free-rolling iteration (`u = r0/r_s − 1`; NaN if
-    /// none was taken) \[N·m\].
+    /// none was taken) \[N·m\]; with braking the slope of `r0 (Σ Fx + F_b)`.
     pub spin_slope: f64,
+    /// Sum of the longitudinal creep forces on the wheels `Σ Fx_i` (patch frames) \[N\]:
+    /// ≈ 0 when free rolling, `−m_tot a/4` when braked.
+    pub force_x: f64,
+    /// Brake torque on the wheelset `T = −Σ r_i Fx_i` (pitch equilibrium; 0 when free rolling,
+    /// positive when braking) \[N·m\].
+    pub brake_torque: f64,
     /// Vertical wheel loads `[left, right]` used for the load split \[N\].
     pub wheel_loads: [f64; 2],
     /// Lateral rail displacement under the wheelset (0 on rigid track) \[m\].
@@ -543,6 +555,8 @@ pub struct Vehicle<'a> {
     frozen: [bool; NEXTRA],
     wheel_load: f64,
     mass_height: f64,
+    /// Brake force per wheelset `F_b = m_tot a / 4` \[N\] (0: free rolling).
+    brake_force: f64,
 }
 
 /// Offsets of the bodies: wheelsets, bogies, car body.
@@ -604,7 +618,36 @@ impl<'a> Vehicle<'a> {
             mass_height: m.car_body * g.car_body_cog_height
                 + 2.0 * m.bogie * g.bogie_cog_height
                 + 4.0 * m.wheelset * g.nominal_radius,
+            brake_force: 0.0,
         })
+    }
+
+    /// The model braked at the deceleration `a` \[m/s²\] (docs/simulation.md, "Braking"): every
+    /// wheelset carries the brake torque that makes its longitudinal creep forces sum to
+    /// `−F_b = −m_tot a / 4` (disc brakes on all four axles, equal shares). Quasi-steady: the
+    /// speed stays the layout's; the longitudinal inertia of the bodies and the pitch load
+    /// transfer (front wheelsets loaded, rear ones unloaded) are not modelled. `a = 0` is the
+    /// free-rolling model, bit for bit. Errors: `a` negative or not finite, or
+    /// `a ≥ μ g` (the adhesion needed, `a/g`, reaches the friction coefficient).
+    pub fn with_braking(mut self, a: f64) -> Result<Self> {
+        if !(a.is_finite() && a >= 0.0) {
+            bail!("braking deceleration must be a finite value >= 0 m/s², got {a}");
+        }
+        if a >= self.params.friction * GRAVITY {
+            bail!(
+                "braking {a} m/s² needs an adhesion a/g = {:.3} that reaches the friction \
+                 coefficient {} (no steady braking)",
+                a / GRAVITY,
+                self.params.friction
+            );
+        }
+        self.brake_force = self.params.total_mass() * a / 4.0;
+        Ok(self)
+    }
+
+    /// Brake force per wheelset `F_b = m_tot a / 4` \[N\] (0 when free rolling).
+    pub fn brake_force(&self) -> f64 {
+        self.brake_force
     }
 
     /// Parameters.
@@ -781,9 +824,13 @@ impl<'a> Vehicle<'a> {
                 sigma * yaw_rate * cg,
             );
         }
-        // Creep forces for the wheelset spin Ω = V/r_s; returns Σ r_i Fx_i (the pitch moment).
+        // Creep forces for the wheelset spin Ω = V/r_s; returns Σ r_i Fx_i (the pitch moment)
+        // when free rolling, r0 (Σ Fx_i + F_b) when braked (docs/simulation.md "Braking": the
+        // brake torque is whatever makes the creep forces sum to −F_b; r0 keeps the units and
+        // the tolerance of the free-rolling case).
         // Creepages as `creepages()`: ξ = 1 − r/r_s − σ b (ψ̇/V + κ), η = σ(ẏ − Vψ)/(V cos γ),
         // φ = −sin γ/r_s + σ (ψ̇/V + κ) cos γ.
+        let brake = self.brake_force;
         let mut forces = [[0.0; 3]; 2 * STATE_POINTS];
         let mut creeps = [[0.0; 3]; 2 * STATE_POINTS];
         let eval = |r_s: f64,
@@ -791,6 +838,7 @@ impl<'a> Vehicle<'a> {
                     creeps: &mut [[f64; 3]; 2 * STATE_POINTS]|
          -> Result<f64> {
             let mut m = 0.0;
+            let mut fx = 0.0;
             for (i, (&(_, pt, _, _, _), &(patch, xi_yaw, eta, sg, phi_yaw))) in
                 list.iter().zip(prep.iter()).enumerate()
             {
@@ -803,8 +851,9 @@ impl<'a> Vehicle<'a> {
                 forces[i] = [f.fx, f.fy, f.mz];
                 creeps[i] = c;
                 m += pt.rolling_radius * f.fx;
+                fx += f.fx;
             }
-            Ok(m)
+            Ok(if brake == 0.0 { m } else { r0 * (fx + brake) })
         };
         // Free rolling (docs/simulation.md): the spin radius r_s solves Σ r_i Fx_i = 0; Σ r Fx
         // increases monotonically with Ω = V/r_s. Illinois regula falsi on u = r0/r_s − 1.
@@ -881,6 +930,13 @@ impl<'a> Vehicle<'a> {
                         gb = g(ub)?;
                         guard += 1;
                         if guard > 60 || ub.abs() > 0.5 {
+                            if brake != 0.0 {
+                                bail!(
+                                    "wheelset spin: the brake force {brake:.0} N exceeds the \
+                                     adhesion of wheelset {} at s = {s:.3} m",
+                                    w + 1
+                                );
+                            }
                             bail!("wheelset spin: no pitch equilibrium at s = {s:.3} m");
                         }
                     }
@@ -919,6 +975,8 @@ impl<'a> Vehicle<'a> {
             let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
             let f = forces[i];
             out.force_y += -sigma * n * sg + sigma * f[1] * cg;
+            out.force_x += f[0];
+            out.brake_torque -= pt.rolling_radius * f[0];
             out.moment_z += -sigma * (b0 + pt.y_wheel) * f[0] + sigma * f[2] * cg;
             let wr = &mut out.wheels[k];
             if let Some(c) = wr.contacts.get_mut(wr.n) {
@@ -1285,7 +1343,7 @@ pub fn simulate(
     tables: SimTables<'_>,
     opts: &SimOptions,
 ) -> Result<Vec<SampleRecord>> {
-    let veh = Vehicle::new(params, layout, irregularity, tables)?;
+    let veh = Vehicle::new(params, layout, irregularity, tables)?.with_braking(opts.braking)?;
     let h = opts.step;
     if !(h.is_finite() && h > 0.0 && h <= 5e-3) {
         bail!("integration step must lie in (0, 5 ms], got {h} s");

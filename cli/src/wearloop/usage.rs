@@ -2,7 +2,7 @@
 //! of the set's design weights — what the onboard estimator (`wearcore::estimator`,
 //! docs/onboard.md) does, written independently on the std side so that the two check each other.
 //!
-//! Every record (`distance_m,speed_mps,curvature_per_m,cant_m,lubricated`) is classified to the
+//! Every record (`distance_m,speed_mps,curvature_per_m,cant_m,lubricated[,braking_ms2]`) is classified to the
 //! nearest type curve of the look-up table (`wearcore::estimator::classify`; ties split by design
 //! weight); bad records are rejected and counted. The running distance `D_i` per type curve since
 //! the last step accumulates; when `Σ D_i ≥ min(L_pred, distance limit)` a simplified wear step
@@ -26,8 +26,15 @@ use crate::mbs;
 use crate::setup::CAPACITY;
 use crate::simset::SimSet;
 
-/// Reads a usage log (CSV with the header `distance_m,speed_mps,curvature_per_m,cant_m,lubricated`;
-/// an empty cant is unknown). Errors name the file and line.
+/// Header of a usage log without braking.
+pub const USAGE_HEADER: &str = "distance_m,speed_mps,curvature_per_m,cant_m,lubricated";
+/// Header of a usage log with the optional braking column (m/s², ≥ 0; empty = unknown).
+pub const USAGE_HEADER_BRAKING: &str =
+    "distance_m,speed_mps,curvature_per_m,cant_m,lubricated,braking_ms2";
+
+/// Reads a usage log (CSV with the header [`USAGE_HEADER`] or, with the measured braking
+/// deceleration, [`USAGE_HEADER_BRAKING`]; an empty cant or braking is unknown, NaN; files
+/// without the braking column have braking unknown). Errors name the file and line.
 pub fn read_usage(path: &Path) -> Result<Vec<UsageRecord>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
@@ -36,12 +43,16 @@ pub fn read_usage(path: &Path) -> Result<Vec<UsageRecord>> {
         .next()
         .map(|(_, l)| l.trim().to_string())
         .unwrap_or_default();
-    if header != "distance_m,speed_mps,curvature_per_m,cant_m,lubricated" {
+    let fields = if header == USAGE_HEADER {
+        5
+    } else if header == USAGE_HEADER_BRAKING {
+        6
+    } else {
         bail!(
-            "{}: line 1: expected the header distance_m,speed_mps,curvature_per_m,cant_m,lubricated, got {header:?}",
+            "{}: line 1: expected the header {USAGE_HEADER}[,braking_ms2], got {header:?}",
             path.display()
         );
-    }
+    };
     let mut out = Vec::new();
     for (i, line) in lines {
         let line = line.trim();
@@ -49,9 +60,9 @@ pub fn read_usage(path: &Path) -> Result<Vec<UsageRecord>> {
             continue;
         }
         let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 5 {
+        if f.len() != fields {
             bail!(
-                "{}: line {}: expected 5 fields, got {}",
+                "{}: line {}: expected {fields} fields, got {}",
                 path.display(),
                 i + 1,
                 f.len()
@@ -72,6 +83,11 @@ pub fn read_usage(path: &Path) -> Result<Vec<UsageRecord>> {
         } else {
             num(3, "cant_m")?
         };
+        let braking = if fields < 6 || f[5].is_empty() {
+            f64::NAN
+        } else {
+            num(5, "braking_ms2")?
+        };
         let lubricated: u8 = f[4].parse().map_err(|_| {
             anyhow!(
                 "{}: line {}: lubricated: expected 0 or 1, got {:?}",
@@ -86,6 +102,7 @@ pub fn read_usage(path: &Path) -> Result<Vec<UsageRecord>> {
             curvature: num(2, "curvature_per_m")?,
             cant,
             lubricated,
+            braking,
         });
     }
     Ok(out)

@@ -57,6 +57,8 @@ pub fn parse_line(line: &str, n: usize) -> Result<UsageRecord, ReplayError> {
         curvature,
         cant,
         lubricated,
+        // The replay has no braking column: unknown (counted as 0).
+        braking: f64::NAN,
     })
 }
 
