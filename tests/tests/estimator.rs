@@ -304,7 +304,7 @@ fn table_fixture_parses_with_its_crcs() {
     assert_eq!(t.rails(), 2);
     let payload = &bytes[bytes.len() - t.payload_len()..];
     assert_eq!(lut::crc32(payload), t.payload_crc());
-    assert_eq!(t.payload_crc(), 0xbadf_e6a8, "fixture table changed");
+    assert_eq!(t.payload_crc(), 0x71a9_e8bf, "fixture table changed");
     assert!(t.curves() <= MAX_CURVES);
 }
 
