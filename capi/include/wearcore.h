@@ -117,6 +117,9 @@
 // Distance increment above 1e9 m (a corrupt record).
 #define WC_REJECT_DISTANCE 7
 
+// Braking deceleration above 5 m/s² (a sensor fault).
+#define WC_REJECT_BRAKING 8
+
 // Opaque handle: lives in caller-provided memory of `wc_estimator_size` bytes, aligned to
 // `wc_estimator_align`. It borrows the table bytes and holds no other pointer, so it may be
 // moved with `memcpy` (not while a call on it runs).
@@ -147,6 +150,8 @@ typedef struct wc_params {
   double range_margin;
   // 1: symmetric network (average the two wheels of each wheelset); 0: not (default).
   uint8_t symmetric;
+  // Classification scale of the braking deceleration (m/s^2) (default 0.25).
+  double braking_scale_mps2;
 } wc_params;
 
 // One input record as the onboard unit sees it (SI units).
@@ -161,6 +166,9 @@ typedef struct wc_record {
   double cant_m;
   // 1 if flange lubrication is active, else 0.
   uint8_t lubricated;
+  // Longitudinal deceleration by braking (m/s^2) (>= 0, <= 5); NaN = unknown, counted as 0,
+  // as are negative values (traction). Classified against the type curves' braking.
+  double braking_mps2;
 } wc_record;
 
 // What the last `wc_push` did (`wc_last_event`).

@@ -129,7 +129,7 @@ pub struct wc_record {
     /// 1 if flange lubrication is active, else 0.
     pub lubricated: u8,
     /// Longitudinal deceleration by braking (m/s^2) (>= 0, <= 5); NaN = unknown, counted as 0,
-    /// as are negative values (traction). 0 on a table without braking type curves.
+    /// as are negative values (traction). Classified against the type curves' braking.
     pub braking_mps2: f64,
 }
 
