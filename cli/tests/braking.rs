@@ -14,7 +14,7 @@
 //!
 //! The built-in runs use the coarse creep table and a 0.2 mm contact grid (debug friendly).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use wearcore::lut::{self, Quantisation, RailPoints, Table, TableSpec};
 use wearcore::mbs::{CurveInfo, CurveSamples, SliceSamples, TypeCurveKey, WheelRecord};
@@ -446,5 +446,5 @@ fn usage_log_reads_the_optional_braking_column() {
         wearcore_cli::wearloop::usage::read_usage(&with).unwrap_err()
     );
     assert!(e.contains("line 2") && e.contains("braking_ms2"), "{e}");
-    let _ = std::fs::remove_dir_all(&Path::new(&d));
+    let _ = std::fs::remove_dir_all(&d);
 }
