@@ -312,7 +312,7 @@ fn cli_from_mbs_info_verify() {
         ),
         "--curve",
         &format!(
-            "mbs={},radius=straight,speed=120,friction=0.3,weight=0.75,from=2,to=12",
+            "mbs={},radius=straight,speed=120,friction=0.3,braking=0.4,weight=0.75,from=2,to=12",
             b.display()
         ),
     ]);
@@ -337,7 +337,7 @@ fn cli_from_mbs_info_verify() {
     let o = run(&["table", "info", out.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let j: Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(j["version"], 1);
+    assert_eq!(j["version"], 2);
     assert_eq!(j["units"], "SI");
     assert_eq!(j["quantisation"], "f32");
     assert_eq!(j["wheels"], 8);
@@ -355,6 +355,8 @@ fn cli_from_mbs_info_verify() {
     assert_eq!(c[0]["bytes"], 12 * 672);
     assert_eq!(c[1]["radius_m"], Value::Null);
     assert_eq!(c[1]["friction"], 0.3);
+    assert_eq!(c[0]["braking_ms2"], 0.0);
+    assert_eq!(c[1]["braking_ms2"], 0.4);
     assert_eq!(c[1]["samples"], 4); // distances 2.89 … 11.56 in [2, 12]
     assert_eq!(j["payload_crc"], format!("{:#010x}", t.payload_crc()));
 
