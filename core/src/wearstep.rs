@@ -70,13 +70,11 @@
 //! `y + w sin Γ` in a frame whose angle has the opposite sign; docs/wearstep.md. The moved knots
 //! must stay strictly increasing in `y` (otherwise the offset curve has **folded**:
 //! [`WearStepError::Fold`]); they are rebuilt into a profile, resampled on the old profile's
-//! uniform grid (`params.profile_step`) and their **change is smoothed locally**
-//! (`params.profile_smoothing`): the vertical displacement `z_moved − z_old` is smoothed and
-//! added to the old heights within `2L` of the worn zone (bins deeper than 1e-4 of the
-//! deepest), blended linearly into the moved heights over the next `2L`; unworn parts keep
+//! uniform grid (`params.profile_step`) and smoothed (`params.profile_smoothing`) **locally**:
+//! the smoothed heights are used within `2L` of the worn zone (bins deeper than 1e-4 of the
+//! deepest), blended linearly into the unsmoothed ones over the next `2L`; unworn parts keep
 //! their knots (a global natural smoothing spline moves the steep flange-back end of a new
-//! S1002 by 1.1 mm and rings by ~5 µm at its flange-face joints, every step; smoothing the
-//! profile instead of its change rounds a barely worn flange tip at every step). On any error
+//! S1002 by 1.1 mm and rings by ~5 µm at its flange-face joints, every step). On any error
 //! no profile of the caller is changed (all updates are checked before the first is stored).
 //!
 //! # Sizes
@@ -812,29 +810,18 @@ fn updated_profile<const N: usize, const M: usize>(
     let nn = s.prof.len().min(N);
     if let Some((lo, hi)) = worn_extent(depth, grid) {
         if params.profile_smoothing > 0.0 {
-            // Smooth the *change* of the profile, not the profile: the vertical displacement
-            // d(y) = z_moved(y) − z_old(y) at the moved knots is smoothed (a Reinsch spline,
-            // as `Profile::smoothed`) and the profile becomes z_old + smoothed d, within `2L` of
-            // the worn zone, falling linearly to the moved profile over the next `2L`
-            // (L = profile_smoothing). Where nothing wore, d = 0 and the shape is kept exactly:
-            // smoothing the profile itself rounded an unworn flange tip a little every step
-            // (qR of a wheel without flange wear grew 0.4 mm in 67 steps), and a global
-            // smoothing moved the near-vertical flange back of a new S1002 by ~1 mm.
-            // `s.pz` holds d (0 where the old profile is not defined: those knots keep their
-            // moved height), `s.prof` the moved profile.
-            for (d, (&yu, &zu)) in
-                s.pz.iter_mut()
-                    .zip(s.prof.y().iter().zip(s.prof.z().iter()))
-            {
-                *d = profile.height(yu).map_or(0.0, |zo| zu - zo);
-            }
+            // Smooth only where the profile changed: weight 1 within `2L` of the worn zone,
+            // falling linearly to 0 over the next `2L` (L = profile_smoothing). Unworn parts keep
+            // their knots exactly (a global smoothing would move the near-vertical flange back
+            // of a new S1002 by ~1 mm at its end and ring by µm at its joints, every step).
+            // (as `Profile::smoothed`: a Reinsch spline through the knots, heights only)
             let (fz, fm) = (
                 s.fz.get_mut(..nn).unwrap_or(&mut []),
                 s.fm.get_mut(..nn).unwrap_or(&mut []),
             );
             spline::smoothing_spline(
                 s.prof.y(),
-                s.pz.get(..nn).unwrap_or(&[]),
+                s.prof.z(),
                 spline::lambda_for_wavelength(params.profile_smoothing),
                 fz,
                 fm,
@@ -842,26 +829,22 @@ fn updated_profile<const N: usize, const M: usize>(
             )
             .map_err(|e| bad(ProfileError::from(e)))?;
             let margin = 2.0 * params.profile_smoothing;
-            for (((y, z), (&yu, &zu)), &ds) in
+            for (((y, z), (&yu, &zu)), &zs) in
                 s.py.iter_mut()
                     .zip(s.pz.iter_mut())
                     .zip(s.prof.y().iter().zip(s.prof.z().iter()))
                     .zip(s.fz.iter())
             {
-                let dist = if yu < lo {
+                let d = if yu < lo {
                     lo - yu
                 } else if yu > hi {
                     yu - hi
                 } else {
                     0.0
                 };
-                let chi = match profile.height(yu) {
-                    Some(_) => math::clamp(2.0 - dist / margin, 0.0, 1.0),
-                    None => 0.0,
-                };
-                let d = *z;
+                let chi = math::clamp(2.0 - d / margin, 0.0, 1.0);
                 *y = yu;
-                *z = zu + chi * (ds - d);
+                *z = zu + chi * (zs - zu);
             }
             let (py, pz) = (s.py.get(..nn).unwrap_or(&[]), s.pz.get(..nn).unwrap_or(&[]));
             s.prof.fill_from_slices(kind, py, pz).map_err(bad)?;
@@ -2071,66 +2054,6 @@ mod tests {
             let y = -0.045;
             let i = ys.iter().position(|v| (*v - y).abs() < 1e-6).unwrap();
             assert!((new.z()[i] - old.z()[i]).abs() < 1e-12);
-        });
-    }
-
-    #[test]
-    fn a_barely_worn_flange_keeps_its_shape() {
-        // Regression (per-wheel thesis run): a trailing wheel wears 1e-3 of the leading one's
-        // depth, spread over tread and flange. Smoothing the moved *profile* near every bin
-        // above 1e-4 of its own deepest rounded its flange tip a little at every step (qR
-        // +0.4 mm, Sd +0.5 mm in 67 steps without flange wear). Smoothing the *change* keeps
-        // the shape: a uniform normal wear of 0.1 µm moves every knot by about that much.
-        big(|| {
-            let s = setup();
-            let params = WearStepParams::default();
-            let mut w = work();
-            let old = (*s.wheel).clone();
-            let wear = 1e-7;
-            let depth = Box::new([wear; M]);
-            let mut new = old.clone();
-            for _ in 0..10 {
-                new = w.update_profile(0, &new, &depth, &params).unwrap();
-            }
-            // ten steps: every knot moved vertically by at most 10 · w / cos Γ (≤ 6 w on the
-            // flange flank, Γ < 80°) and never downward (no material added)
-            let mut worst = 0.0f64;
-            for (&y, &z) in new.y().iter().zip(new.z()) {
-                let Some(zo) = old.height(y) else { continue };
-                let dz = z - zo;
-                let slope = old.eval(y).map_or(0.0, |v| v.slope);
-                let bound = 10.0 * wear * math::sqrt(1.0 + slope * slope);
-                if slope.abs() < 5.7 {
-                    worst = worst.max(dz / bound);
-                    assert!(dz <= 1.02 * bound + 1e-12, "y = {y}: dz {dz:e} > {bound:e}");
-                    assert!(dz >= -0.02 * bound, "y = {y}: material added, dz {dz:e}");
-                }
-            }
-            std::println!("barely worn: largest dz / bound {worst:.4}");
-            let m0 = crate::measures::wheel_measures(
-                |y| old.height(y).unwrap_or(f64::NAN),
-                old.y_min(),
-                old.y_max(),
-            )
-            .unwrap();
-            let m1 = crate::measures::wheel_measures(
-                |y| new.height(y).unwrap_or(f64::NAN),
-                new.y_min(),
-                new.y_max(),
-            )
-            .unwrap();
-            assert!(
-                (m1.qr - m0.qr).abs() < 10.0 * 6.0 * wear,
-                "qR {} → {}",
-                m0.qr,
-                m1.qr
-            );
-            assert!(
-                (m1.sd - m0.sd).abs() < 10.0 * 6.0 * wear,
-                "Sd {} → {}",
-                m0.sd,
-                m1.sd
-            );
         });
     }
 

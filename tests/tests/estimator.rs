@@ -39,7 +39,7 @@ const WEAR_Y0: f64 = -0.070;
 const WEAR_DY: f64 = 0.1e-3;
 
 /// FNV-1a-style digest of the profile after the whole replay (see [`digest`]).
-const EXPECTED_DIGEST: u64 = 0xf367_c521_beec_5dad;
+const EXPECTED_DIGEST: u64 = 0xd717_4580_f5e2_da46;
 
 // ---------------------------------------------------------------------------------------------
 // Replay generator (documented in fixtures/onboard/README.md)

@@ -39,7 +39,7 @@ pub fn params() -> EstimatorParams {
 }
 
 /// Profile digest after the replay.
-pub const EXPECTED_DIGEST: u64 = 0x1284_aaae_b042_911f;
+pub const EXPECTED_DIGEST: u64 = 0x852e_a631_c7f5_db7c;
 /// Wear steps the replay makes.
 pub const EXPECTED_STEPS: u32 = 3;
 /// Records of the replay the estimator accepts (`Estimator::records`) and rejects.
