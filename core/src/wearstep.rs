@@ -72,7 +72,7 @@
 //! [`WearStepError::Fold`]); they are rebuilt into a profile, resampled on the old profile's
 //! uniform grid (`params.profile_step`) and smoothed (`params.profile_smoothing`) **locally**:
 //! the smoothed heights are used within `2L` of the worn zone (bins deeper than 1e-4 of the
-//! deepest), blended linearly into the unsmoothed ones over the next `2L`; unworn parts keep
+//! step's deepest bin over all profiles), blended linearly into the unsmoothed ones over the next `2L`; unworn parts keep
 //! their knots (a global natural smoothing spline moves the steep flange-back end of a new
 //! S1002 by 1.1 mm and rings by ~5 µm at its flange-face joints, every step). On any error
 //! no profile of the caller is changed (all updates are checked before the first is stored).
@@ -676,7 +676,8 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
         params.validate()?;
         let grid = (self.y0, self.dy);
         let mut scratch = self.scratch();
-        updated_profile(index, profile, depth, grid, params, &mut scratch)?;
+        let top = depth.iter().fold(0.0f64, |a, b| a.max(*b));
+        updated_profile(index, profile, depth, grid, params, top, &mut scratch)?;
         Ok(self.prof.clone())
     }
 
@@ -717,12 +718,12 @@ fn depth_at<const M: usize>(depth: &[f64; M], grid: (f64, f64), y: f64) -> f64 {
     a + t * (b - a)
 }
 
-/// Lateral extent `[lo, hi]` (bin edges) of the bins deeper than 1e-4 of the deepest one (the
-/// smoothing spline leaves far tails of ~1e-20 that are not wear), `None` if nothing wore.
-fn worn_extent<const M: usize>(depth: &[f64; M], grid: (f64, f64)) -> Option<(f64, f64)> {
+/// Lateral extent `[lo, hi]` (bin edges) of the bins deeper than 1e-4 of `top`, the deepest
+/// bin of the step over all profiles (the smoothing spline leaves far tails of ~1e-20 that are
+/// not wear), `None` if no bin is that deep.
+fn worn_extent<const M: usize>(depth: &[f64; M], grid: (f64, f64), top: f64) -> Option<(f64, f64)> {
     let (y0, dy) = grid;
-    let top = depth.iter().fold(0.0f64, |a, b| a.max(*b));
-    if top <= 0.0 {
+    if top.is_nan() || top <= 0.0 {
         return None;
     }
     let floor = 1e-4 * top;
@@ -735,12 +736,14 @@ fn worn_extent<const M: usize>(depth: &[f64; M], grid: (f64, f64)) -> Option<(f6
 /// knots, rebuilt, resampled and locally smoothed, with the arithmetic of the by-value chain
 /// `from_slices → resampled_range → smoothed → from_slices` (the same operations in the same
 /// order) but no profile temporary on the stack.
+#[allow(clippy::too_many_arguments)]
 fn updated_profile<const N: usize, const M: usize>(
     index: usize,
     profile: &Profile<N>,
     depth: &[f64; M],
     grid: (f64, f64),
     params: &WearStepParams,
+    top: f64,
     s: &mut Scratch<'_, N>,
 ) -> Result<(), WearStepError> {
     let bad = |error| WearStepError::InvalidProfile {
@@ -808,7 +811,7 @@ fn updated_profile<const N: usize, const M: usize>(
     }
     // `s.prof` is the moved (resampled) profile and `s.py`, `s.pz` hold its points.
     let nn = s.prof.len().min(N);
-    if let Some((lo, hi)) = worn_extent(depth, grid) {
+    if let Some((lo, hi)) = worn_extent(depth, grid, top) {
         if params.profile_smoothing > 0.0 {
             // Smooth only where the profile changed: weight 1 within `2L` of the worn zone,
             // falling linearly to 0 over the next `2L` (L = profile_smoothing). Unworn parts keep
@@ -1512,7 +1515,7 @@ fn step_inner<const N: usize, const M: usize, const P: usize, const C: usize, co
             if commit && !store {
                 continue;
             }
-            updated_profile(p, prof, depth, grid, params, &mut scratch)?;
+            updated_profile(p, prof, depth, grid, params, max_depth, &mut scratch)?;
             if commit {
                 prof.copy_from(&work.prof);
             }
@@ -2054,6 +2057,51 @@ mod tests {
             let y = -0.045;
             let i = ys.iter().position(|v| (*v - y).abs() < 1e-6).unwrap();
             assert!((new.z()[i] - old.z()[i]).abs() < 1e-12);
+        });
+    }
+
+    #[test]
+    fn a_barely_worn_profile_of_a_step_is_not_smoothed() {
+        // Per-wheel steps: the worn zone is where a profile wore ≥ 1e-4 of the step's deepest
+        // bin over all profiles. A trailing wheel that wore 1e-5 of the leading one everywhere
+        // is then moved along its normals only; with the threshold relative to its own deepest
+        // bin (`top` = its own depth) the profile smoothing rounds its flange (the per-wheel
+        // thesis run: qR of the trailing wheels +0.4 mm in 67 steps without flange wear).
+        big(|| {
+            let s = setup();
+            let params = WearStepParams::default();
+            let mut w = work();
+            let old = (*s.wheel).clone();
+            let wear = 1e-9;
+            let depth = Box::new([wear; M]);
+            let grid = (w.y0, w.dy);
+            let deviation = |w: &mut Box<Work>, top: f64| {
+                let mut sc = w.scratch();
+                updated_profile(0, &old, &depth, grid, &params, top, &mut sc).unwrap();
+                let new = &w.prof;
+                let mut worst = 0.0f64;
+                for (&y, &z) in new.y().iter().zip(new.z()) {
+                    let (Some(zo), Some(v)) = (old.height(y), old.eval(y)) else {
+                        continue;
+                    };
+                    if v.slope.abs() < 5.7 {
+                        // the normal offset moves a knot vertically by w / cos Γ
+                        let excess = (z - zo).abs() - wear * math::sqrt(1.0 + v.slope * v.slope);
+                        worst = worst.max(excess);
+                    }
+                }
+                worst
+            };
+            let kept = deviation(&mut w, 1e-4);
+            let own = deviation(&mut w, wear);
+            std::println!(
+                "beyond the normal offset: {kept:e} m (step top 0.1 mm), {own:e} m (own top)"
+            );
+            assert!(kept < 1e-3 * wear, "{kept:e}");
+            assert!(
+                own > 100.0 * wear,
+                "the oracle: own-top smoothing moves more ({own:e})"
+            );
         });
     }
 
