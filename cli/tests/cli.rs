@@ -416,6 +416,44 @@ fn simulate_writes_the_mbs_output_schema() {
         );
     }
     assert!(text.lines().count() > 8);
+    // --braking: every sample's longitudinal creep forces sum to −m_tot·a (the coach's mass
+    // from its file; docs/simulation.md, braking)
+    let o = simulate(&[
+        "--curve",
+        "radius=straight,speed=40,entry=5,exit=5",
+        "--length",
+        "10",
+        "--braking",
+        "0.5",
+        "--out",
+        &out_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let cols: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| cols.iter().position(|c| *c == n).unwrap();
+    let (cd, cf) = (col("distance_m"), col("fx_n"));
+    let mut per: std::collections::BTreeMap<String, f64> = Default::default();
+    for l in text.lines().skip(1) {
+        let v: Vec<&str> = l.split(',').collect();
+        *per.entry(v[cd].to_string()).or_default() += v[cf].parse::<f64>().unwrap();
+    }
+    let mass = wearcore_cli::sim::vehicle::VehicleParams::read(
+        &PathBuf::from(root).join("fixtures/vehicles/coach.toml"),
+    )
+    .unwrap()
+    .total_mass();
+    assert!(per.len() > 2);
+    for (d, fx) in &per {
+        assert!(
+            (fx + mass * 0.5).abs() < 5e-3 * mass * 0.5,
+            "sample at {d} m: Σ Fx = {fx} N, expected {}",
+            -mass * 0.5
+        );
+    }
+    let o = simulate(&["--curve", "radius=straight,speed=40", "--braking=-1"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("braking"));
     let _ = std::fs::remove_file(&out);
     // Bad curve spec: exit code 1 naming the key.
     let o = simulate(&["--curve", "radius=300,speeed=60"]);

@@ -19,7 +19,7 @@ use crate::sim::vehicle::{simulate, write_csv, SimOptions, SimTables, VehiclePar
 pub struct SimulateArgs {
     /// Simulation set (TOML, docs/simsets.md): run every case of the set in parallel and write
     /// `OUT/<case>.csv` and `OUT/index.json`/`index.csv` (`--out DIR` required).
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["vehicle", "wheel", "rail", "curve", "length", "irregularity", "seed", "step_ms", "sample"])]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["vehicle", "wheel", "rail", "curve", "length", "irregularity", "seed", "step_ms", "sample", "braking"])]
     pub simset: Option<PathBuf>,
     /// Do not show the progress bar of `--simset` (it is also hidden when stderr is not a
     /// terminal).
@@ -53,6 +53,10 @@ pub struct SimulateArgs {
     /// Running distance between output samples [m] (default one wheel revolution 2π r0).
     #[arg(long, value_name = "M")]
     pub sample: Option<f64>,
+    /// Braking deceleration by the vehicle's own disc brakes \[m/s²\] (default 0: free rolling;
+    /// a brake torque on every wheelset, as the simulation set's `braking_ms2`).
+    #[arg(long, value_name = "MS2")]
+    pub braking: Option<f64>,
     /// Output CSV (default stdout); with `--simset` the output directory.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -125,6 +129,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let opts = SimOptions {
         step: a.step_ms.unwrap_or(crate::sim::vehicle::DEFAULT_STEP * 1e3) * 1e-3,
         sample_spacing: a.sample,
+        braking: a.braking.unwrap_or(0.0),
         ..SimOptions::default()
     };
     let records = simulate(&params, &layout, irregularity.as_ref(), tables, &opts)?;
