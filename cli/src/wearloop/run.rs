@@ -398,12 +398,7 @@ pub fn run(set_path: &Path, opts: &RunOptions) -> Result<RunInfo> {
                 }
             }
             since.steps += 1;
-            since.max_depth = outs
-                .accumulated()
-                .iter()
-                .zip(&at_mbs)
-                .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y))
-                .fold(0.0, f64::max);
+            since.max_depth = outs.max_depth_since(&at_mbs);
             bar.set_position((distance * 1e-3).round() as u64);
             bar.set_message(format!("step {step}, {mbs_runs} MBS runs"));
         }
@@ -500,6 +495,16 @@ fn limit_reached(
     None
 }
 
+/// Warns on stderr when a step had loaded sample wheels without a detected contact.
+fn warn_undetected(step: u32, report: &StepReport) {
+    if report.undetected > 0 {
+        eprintln!(
+            "warning: step {step}: {} sample wheel(s) without a detected contact",
+            report.undetected
+        );
+    }
+}
+
 /// The outputs of a run: one [`Recorder`] at `DIR` (one profile for all wheels), or one per
 /// wheel in `DIR/wheel_NAME` with the envelope summary at `DIR` ([`super::output`]).
 struct Outputs<'a> {
@@ -522,35 +527,31 @@ impl<'a> Outputs<'a> {
         work: &WearWork<CAPACITY, WEAR_BINS>,
         m0: &[Metrics],
     ) -> Result<Self> {
-        let title = format!("{set_name}, {label}");
-        if initial.len() == 1 {
-            let [one] = <[Box<CliProfile>; 1]>::try_from(initial)
-                .map_err(|_| anyhow!("one initial profile expected"))?;
-            let rec = Recorder::new(out, set_name, label, one, track0, work, &m0[0])?;
-            return Ok(Outputs {
-                out: out.to_path_buf(),
-                title,
-                recs: vec![rec],
-                rows: Vec::new(),
-                track0,
-            });
-        }
+        // one profile: its outputs at `out`; per wheel: `out/wheel_NAME` and the envelope at `out`
+        let per_wheel = initial.len() > 1;
         std::fs::create_dir_all(out)
             .with_context(|| format!("{}: cannot create", out.display()))?;
         let mut recs = Vec::with_capacity(initial.len());
         for ((p, m), name) in initial.into_iter().zip(m0).zip(WHEEL_NAMES) {
-            let dir = output::wheel_dir(out, name);
-            let l = format!("{label}, wheel {name}");
-            recs.push(Recorder::new(&dir, set_name, &l, p, track0, work, m)?);
+            let rec = if per_wheel {
+                let dir = output::wheel_dir(out, name);
+                let l = format!("{label}, wheel {name}");
+                Recorder::new(&dir, set_name, &l, p, track0, work, m)?
+            } else {
+                Recorder::new(out, set_name, label, p, track0, work, m)?
+            };
+            recs.push(rec);
         }
         let mut o = Outputs {
             out: out.to_path_buf(),
-            title,
+            title: format!("{set_name}, {label}"),
             recs,
             rows: Vec::new(),
             track0,
         };
-        o.push_envelope()?;
+        if per_wheel {
+            o.push_envelope()?;
+        }
         Ok(o)
     }
 
@@ -561,6 +562,15 @@ impl<'a> Outputs<'a> {
     /// Accumulated wear per profile \[m\].
     fn accumulated(&self) -> Vec<Vec<f64>> {
         self.recs.iter().map(|r| r.accumulated.clone()).collect()
+    }
+
+    /// Largest wear depth over the profiles since `at` (an earlier [`Self::accumulated`]) \[m\].
+    fn max_depth_since(&self, at: &[Vec<f64>]) -> f64 {
+        self.recs
+            .iter()
+            .zip(at)
+            .flat_map(|(r, b)| r.accumulated.iter().zip(b).map(|(x, y)| x - y))
+            .fold(0.0, f64::max)
     }
 
     fn finished_steps(&self) -> u32 {
@@ -592,12 +602,7 @@ impl<'a> Outputs<'a> {
                 .ok_or_else(|| anyhow!("step {step}: no wear distribution"))?;
             rec.record(step, distance, profile, wear, m, report, mbs_run, started)?;
         }
-        if report.undetected > 0 {
-            eprintln!(
-                "warning: step {step}: {} sample wheel(s) without a detected contact",
-                report.undetected
-            );
-        }
+        warn_undetected(step, report);
         if self.per_wheel() {
             self.push_envelope()?;
         }
@@ -721,12 +726,7 @@ impl<'a> Recorder<'a> {
             .metrics(profile)
             .with_context(|| format!("step {step}: measures of the worn profile"))?;
         self.record(step, distance, profile, wear, &m, report, mbs_run, started)?;
-        if report.undetected > 0 {
-            eprintln!(
-                "warning: step {step}: {} sample wheel(s) without a detected contact",
-                report.undetected
-            );
-        }
+        warn_undetected(step, report);
         Ok(m)
     }
 
