@@ -17,6 +17,7 @@ pub mod builtin;
 pub mod external;
 pub mod mapping;
 
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Mutex, OnceLock};
 
@@ -58,26 +59,30 @@ pub fn load_rails(set: &SimSet) -> Result<Vec<Rail>> {
 /// Loads the set's wheel profile (one profile for all wheels) as [`setup::load_profile`] does;
 /// an error for a set with per-wheel profiles.
 pub fn load_wheel(set: &SimSet) -> Result<Box<CliProfile>> {
-    let p = set.wheel.single()?;
+    load_wheel_file(set.wheel.single()?)
+}
+
+fn load_wheel_file(p: &Path) -> Result<Box<CliProfile>> {
     Ok(setup::load_profile(p, Some(ProfileKind::Wheel), &LoadOptions::default())?.profile)
 }
 
 /// Loads the set's wheel profiles: one for all wheels, or one per wheel in the order
-/// `1L, 1R, … 4R` ([`WHEEL_NAMES`]) for per-wheel sets. Errors name the wheel.
+/// `1L, 1R, … 4R` ([`WHEEL_NAMES`]) for per-wheel sets (a file named for several wheels, as
+/// with `per_wheel = true`, is read once). Errors name the wheel.
 pub fn load_wheels(set: &SimSet) -> Result<Vec<Box<CliProfile>>> {
     match &set.wheel {
         WheelSpec::One(_) => Ok(vec![load_wheel(set)?]),
-        WheelSpec::PerWheel(paths) => paths
-            .iter()
-            .zip(WHEEL_NAMES)
-            .map(|(p, name)| {
-                Ok(
-                    setup::load_profile(p, Some(ProfileKind::Wheel), &LoadOptions::default())
-                        .with_context(|| format!("wheel {name} profile"))?
-                        .profile,
-                )
-            })
-            .collect(),
+        WheelSpec::PerWheel(paths) => {
+            let mut out: Vec<Box<CliProfile>> = Vec::with_capacity(paths.len());
+            for (i, (p, name)) in paths.iter().zip(WHEEL_NAMES).enumerate() {
+                let profile = match paths[..i].iter().position(|q| q == p) {
+                    Some(j) => out[j].clone(),
+                    None => load_wheel_file(p).with_context(|| format!("wheel {name} profile"))?,
+                };
+                out.push(profile);
+            }
+            Ok(out)
+        }
     }
 }
 
