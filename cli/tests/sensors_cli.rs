@@ -69,6 +69,31 @@ fn sensors_simulate_reproduces_the_firmware_log_and_derive_its_records() {
     for (g, w) in got.iter().zip(&want) {
         assert_eq!(format!("{g:?}"), format!("{w:?}"));
     }
+    // `--passes 140`: the same records, each distance × 140, = fixtures/onboard/long.csv (the
+    // long-run replay of the accuracy measurement, fixtures/onboard/README.md).
+    let long = scratch("sensors_cli", "long.csv");
+    let o = run(&[
+        "sensors",
+        "derive",
+        &s(&fixture),
+        "--vehicle",
+        &s(&vehicle),
+        "--passes",
+        "140",
+        "--out",
+        &s(&long),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        std::fs::read(&long).unwrap() == std::fs::read(fixture_path("onboard/long.csv")).unwrap(),
+        "fixtures/onboard/long.csv differs from the command's output (fixtures/onboard/README.md)"
+    );
+    let passes = read_usage(&long).unwrap();
+    assert_eq!(passes.len(), want.len());
+    for (g, w) in passes.iter().zip(&want) {
+        assert_eq!(g.distance.to_bits(), (w.distance * 140.0).to_bits());
+        assert_eq!(g.curvature.to_bits(), w.curvature.to_bits());
+    }
     // Same run length as the truth (the speed noise averages out: 1e-3).
     let d = |r: &[wearcore::onboard::estimator::UsageRecord]| -> f64 {
         r.iter().map(|x| x.distance).sum()

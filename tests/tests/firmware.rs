@@ -332,28 +332,73 @@ fn firmware_roll_coefficient_is_the_coach_models() {
     );
 }
 
-/// Issue 17 §3, measured (not yet met): the onboard configuration (this harness: 1 mm wheel,
-/// coarse rails, 1 mm wear grid, tracking on) against the desktop configuration
-/// (`Estimator<4096>` on `short.lut` with the CLI's 0.05 mm S1002, the host wear grid, the
-/// default parameters with the CLI's flange tracking) on the same replay: prints ΔSd, ΔqR and the worn
-/// depth of both, and ΔSd of the onboard tables with a 0.5 mm and a 0.25 mm uniform wheel
-/// (`cargo test -p wearcore-tests --test suite firmware::onboard_wear_against -- --ignored
-/// --nocapture`, 8 s debug; docs/onboard.md §3). Checks only that both wore the flange.
+/// Pushes `recs` `passes` times, then flushes the pending distance (`Estimator::flush`, so
+/// every configuration has worn in the same distance); returns `(worn distance [m], ΔSd [m])`
+/// after every step, the final ΔSd and ΔqR.
+fn wear_replay<const K: usize, const W: usize, const CC: usize, const FF: usize>(
+    est: &mut Estimator<'_, K>,
+    work: &mut EstimatorWork<K, W, CC, FF>,
+    recs: &[UsageRecord],
+    passes: usize,
+) -> (Vec<(f64, f64)>, f64, f64) {
+    use wearcore::onboard::estimator::Event;
+    let m0 = est.measures().unwrap();
+    let mut path = Vec::new();
+    let mut worn = 0.0;
+    for _ in 0..passes {
+        for r in recs {
+            if let Event::WearStep { report } = est.push(r, work).unwrap() {
+                worn += report.distance;
+                path.push((worn, est.measures().unwrap().sd - m0.sd));
+            }
+        }
+    }
+    while let Some(report) = est.flush(work).unwrap() {
+        worn += report.distance;
+        path.push((worn, est.measures().unwrap().sd - m0.sd));
+    }
+    let m1 = est.measures().unwrap();
+    assert!(
+        (worn - est.distance()).abs() < 1e-6 * est.distance(),
+        "flushed: all distance worn in"
+    );
+    (path, m1.sd - m0.sd, m1.qr - m0.qr)
+}
+
+/// ΔSd of a step path at the worn distance `s` (the value after the last step up to `s`).
+fn sd_at(path: &[(f64, f64)], s: f64) -> f64 {
+    path.iter()
+        .take_while(|p| p.0 <= s + 1.0)
+        .last()
+        .map_or(0.0, |p| p.1)
+}
+
+/// Issue 17 §3, measured (not met; docs/onboard.md §3 "Onboard accuracy"): the onboard
+/// configuration (this harness: 1 mm wheel, coarse rails, 1 mm wear grid, tracking on) against
+/// the desktop configuration (`Estimator<4096>` on `short.lut` with the CLI's 0.05 mm S1002,
+/// the host wear grid, the defaults with the CLI's flange tracking) on the same records, both
+/// flushed at the end (same worn-in distance): the short replay (`replay.csv`, 1 203 km) and
+/// the long one (`long.csv` pushed 100 times: 20 259 km). For scale, the desktop itself with
+/// numerical parameters changed one at a time (tracking resolution 0.5 and 10 µm instead of
+/// 1 µm, wear bins 0.05 mm, a 0.1 mm wheel) and the onboard tables with uniform 0.5 and 0.25 mm
+/// wheels. Prints ΔSd, ΔqR, the mean ΔSd difference along the way (every 1000 km) and the
+/// largest difference of the worn depth. `cargo test --release -p wearcore-tests --test suite
+/// firmware::onboard_wear_against -- --ignored --nocapture` (≈ 1.5 min release; debug is
+/// ≈ 20× slower). Checks only that every flange wore.
 #[test]
-#[ignore = "a measurement (docs/onboard.md §3, issue 17 §3)"]
+#[ignore = "a measurement (docs/onboard.md §3, issue 17 §3); run it with --release"]
 fn onboard_wear_against_desktop() {
-    use wearcore::capacity::{HostEstimator, HostEstimatorWork, HOST_WEAR_DY, HOST_WEAR_Y0};
+    use wearcore::capacity::HOST_WEAR_DY;
+    use wearcore::onboard::estimator::EstimatorParams;
+    use wearcore::wearstep::FlangeTracking;
     std::thread::Builder::new()
-        .stack_size(64 << 20)
+        .stack_size(256 << 20)
         .spawn(|| {
-            let mut est: Box<OnboardEstimator<'static>> = Box::new(Estimator::empty());
-            let mut work: Box<OnboardEstimatorWork> = Box::new(EstimatorWork::empty());
-            work.init(WEAR_Y0, WEAR_DY).unwrap();
-            est.restore_into(replay::TABLE, replay::INITIAL_STATE, &[], expected::params(), &mut work)
-                .unwrap();
-            let on0 = Box::new(est.profile().clone());
-            let m0 = est.measures().unwrap();
-            let table = std::fs::read(fixture("onboard/short.lut")).unwrap();
+            let short: &'static [u8] = Box::leak(
+                std::fs::read(fixture("onboard/short.lut"))
+                    .unwrap()
+                    .into_boxed_slice(),
+            );
             let wheel = setup::load_profile(
                 &fixture("profiles/s1002.prw"),
                 Some(wearcore_host::formats::ProfileKind::Wheel),
@@ -361,86 +406,202 @@ fn onboard_wear_against_desktop() {
             )
             .unwrap()
             .profile;
-            // The desktop: the host's defaults with the CLI's flange tracking (cold search,
-            // 1 µm).
-            let mut p = wearcore::onboard::estimator::EstimatorParams::default();
-            p.step.tracking = Some(wearcore::wearstep::FlangeTracking::default());
-            let mut dwork: Box<HostEstimatorWork> =
-                Box::new(HostEstimatorWork::new(HOST_WEAR_Y0, HOST_WEAR_DY).unwrap());
-            let mut desk: Box<HostEstimator<'_>> =
-                Box::new(HostEstimator::new(&table, &wheel, p).unwrap());
-            let d0 = desk.measures().unwrap();
-            for r in replay::records(replay::REPLAY_CSV) {
-                let r = r.unwrap();
-                est.push(&r, &mut work).unwrap();
-                desk.push(&r, &mut dwork).unwrap();
+            let replay: Vec<UsageRecord> = replay::records(replay::REPLAY_CSV)
+                .map(|r| r.unwrap())
+                .collect();
+            let long = read_usage(&fixture("onboard/long.csv")).unwrap();
+            let mut desk = EstimatorParams::default();
+            desk.step.tracking = Some(FlangeTracking::default());
+            struct Run {
+                label: String,
+                short: f64,
+                long: (Vec<(f64, f64)>, f64, f64),
+                p0: Vec<(f64, f64)>,
+                p1: Vec<(f64, f64)>,
             }
-            let (m1, d1) = (est.measures().unwrap(), desk.measures().unwrap());
-            let (dsd_o, dsd_d) = (m1.sd - m0.sd, d1.sd - d0.sd);
-            let (dqr_o, dqr_d) = (m1.qr - m0.qr, d1.qr - d0.qr);
-            // Worn depth (vertical) of both on y in [-60, 0] mm, every 0.5 mm.
-            let (mut worst, mut peak) = (0.0f64, 0.0f64);
-            for i in 0..=120 {
-                let y = -0.060 + i as f64 * 0.5e-3;
-                let (Some(a0), Some(a1), Some(b0), Some(b1)) = (
-                    on0.height(y),
-                    est.profile().height(y),
-                    wheel.height(y),
-                    desk.profile().height(y),
-                ) else {
-                    continue;
-                };
-                let (wo, wd) = ((a1 - a0).abs(), (b1 - b0).abs());
-                worst = worst.max((wo - wd).abs());
-                peak = peak.max(wd);
-            }
-            println!(
-                "onboard / desktop after the replay: steps {} / {}, ΔSd {:.4} / {:.4} mm ({:+.1} %), \
-                 ΔqR {:.4} / {:.4} mm ({:+.1} %), worn depth: largest difference {:.4} mm against \
-                 the desktop's largest depth {:.4} mm ({:.1} %)",
-                est.steps(),
-                desk.steps(),
-                dsd_o * 1e3,
-                dsd_d * 1e3,
-                100.0 * (dsd_o - dsd_d) / dsd_d.abs(),
-                dqr_o * 1e3,
-                dqr_d * 1e3,
-                100.0 * (dqr_o - dqr_d) / dqr_d.abs(),
-                worst * 1e3,
-                peak * 1e3,
-                100.0 * worst / peak
-            );
-            assert!(dsd_o < 0.0 && dsd_d < 0.0, "both flanges must wear");
-            // The onboard tables and grid with a finer uniform wheel (what a non-uniform grid
-            // would have to match where it wears): S1002 every 0.5 and 0.25 mm.
-            for (step, label) in [(0.5e-3, "0.5 mm"), (0.25e-3, "0.25 mm")] {
-                const K: usize = 560;
-                let coarse = setup::resample_aligned(&wheel, step).unwrap();
-                assert!(coarse.len() <= K);
-                let w = Box::new(
-                    Profile::<K>::from_slices(ProfileKind::Wheel, coarse.y(), coarse.z()).unwrap(),
-                );
-                let mut p = expected::params();
-                p.step.profile_step = step;
-                let mut work: Box<EstimatorWork<K, M, C, F>> =
-                    Box::new(EstimatorWork::new(WEAR_Y0, WEAR_DY).unwrap());
+            // One configuration on both replays: a table, a wheel (0 = the CLI's 0.05 mm),
+            // parameters, the wear grid.
+            fn run<const K: usize, const W: usize, const CC: usize, const FF: usize>(
+                label: &str,
+                table: &'static [u8],
+                wheel: &Profile<K>,
+                p: EstimatorParams,
+                dy: f64,
+                replay: &[UsageRecord],
+                long: &[UsageRecord],
+            ) -> Run {
+                let mut work: Box<EstimatorWork<K, W, CC, FF>> =
+                    Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
                 let mut e: Box<Estimator<'static, K>> =
-                    Box::new(Estimator::new(replay::TABLE, &w, p).unwrap());
-                let f0 = e.measures().unwrap();
-                for r in replay::records(replay::REPLAY_CSV) {
-                    e.push(&r.unwrap(), &mut work).unwrap();
+                    Box::new(Estimator::new(table, wheel, p).unwrap());
+                let (_, short, _) = wear_replay(&mut e, &mut work, replay, 1);
+                let mut e: Box<Estimator<'static, K>> =
+                    Box::new(Estimator::new(table, wheel, p).unwrap());
+                let long = wear_replay(&mut e, &mut work, long, 100);
+                assert!(short < 0.0 && long.1 < 0.0, "{label}: the flange must wear");
+                Run {
+                    label: label.into(),
+                    short,
+                    long,
+                    p0: wheel.points().collect(),
+                    p1: e.profile().points().collect(),
                 }
-                let f1 = e.measures().unwrap();
-                let dsd = f1.sd - f0.sd;
+            }
+            fn uniform<const K: usize>(
+                w: &wearcore_host::setup::CliProfile,
+                step: f64,
+            ) -> Box<Profile<K>> {
+                let c = setup::resample_aligned(w, step).unwrap();
+                Box::new(Profile::from_slices(ProfileKind::Wheel, c.y(), c.z()).unwrap())
+            }
+            let with = |f: &dyn Fn(&mut EstimatorParams)| {
+                let mut p = desk;
+                f(&mut p);
+                p
+            };
+            let tol = |t: f64| {
+                with(&|p| {
+                    p.step.tracking = Some(FlangeTracking {
+                        tolerance: t,
+                        ..FlangeTracking::default()
+                    })
+                })
+            };
+            let (d, w1) = (HOST_WEAR_DY, WEAR_DY);
+            let (r, l) = (&replay[..], &long[..]);
+            let onboard = uniform::<N>(&wheel, expected::PROFILE_STEP);
+            let runs = [
+                run::<4096, 1301, 1024, 1024>("desktop", short, &wheel, desk, d, r, l),
+                run::<N, M, C, F>(
+                    "onboard",
+                    replay::TABLE,
+                    &onboard,
+                    expected::params(),
+                    w1,
+                    r,
+                    l,
+                ),
+                run::<4096, 1301, 1024, 1024>(
+                    "desktop, tracking to 0.5 µm",
+                    short,
+                    &wheel,
+                    tol(0.5e-6),
+                    d,
+                    r,
+                    l,
+                ),
+                run::<4096, 1301, 1024, 1024>(
+                    "desktop, tracking to 10 µm",
+                    short,
+                    &wheel,
+                    tol(10e-6),
+                    d,
+                    r,
+                    l,
+                ),
+                run::<4096, 2601, 1024, 1024>(
+                    "desktop, wear bins 0.05 mm",
+                    short,
+                    &wheel,
+                    desk,
+                    0.05e-3,
+                    r,
+                    l,
+                ),
+                run::<4096, 1301, 1024, 1024>(
+                    "desktop, 0.1 mm wheel",
+                    short,
+                    &uniform::<4096>(&wheel, 0.1e-3),
+                    with(&|p| p.step.profile_step = 0.1e-3),
+                    d,
+                    r,
+                    l,
+                ),
+                run::<560, M, C, F>(
+                    "onboard tables, 0.5 mm wheel",
+                    replay::TABLE,
+                    &uniform::<560>(&wheel, 0.5e-3),
+                    EstimatorParams::onboard(0.5e-3),
+                    w1,
+                    r,
+                    l,
+                ),
+                run::<560, M, C, F>(
+                    "onboard tables, 0.25 mm wheel",
+                    replay::TABLE,
+                    &uniform::<560>(&wheel, 0.25e-3),
+                    EstimatorParams::onboard(0.25e-3),
+                    w1,
+                    r,
+                    l,
+                ),
+            ];
+            let desk = &runs[0];
+            let (dp0, dp1) = (
+                Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &desk.p0).unwrap()),
+                Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &desk.p1).unwrap()),
+            );
+            for x in &runs {
+                let (a0, a1) = (
+                    Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &x.p0).unwrap()),
+                    Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &x.p1).unwrap()),
+                );
+                // Worn depth (vertical) on [-60, 40] mm every 0.5 mm against the desktop's.
+                let (mut worst, mut peak) = (0.0f64, 0.0f64);
+                for i in 0..=200 {
+                    let y = -0.060 + i as f64 * 0.5e-3;
+                    if let (Some(u0), Some(u1), Some(v0), Some(v1)) =
+                        (a0.height(y), a1.height(y), dp0.height(y), dp1.height(y))
+                    {
+                        worst = worst.max(((u1 - u0) - (v1 - v0)).abs());
+                        peak = peak.max((v1 - v0).abs());
+                    }
+                }
+                let (dl, dd) = (x.long.1, desk.long.1);
+                let (mut acc, mut n, mut s) = (0.0, 0, 1000e3);
+                while let Some(&(end, _)) = desk.long.0.last() {
+                    if s > end {
+                        break;
+                    }
+                    acc += (sd_at(&x.long.0, s) - sd_at(&desk.long.0, s)).abs();
+                    n += 1;
+                    s += 1000e3;
+                }
+                let pct = |a: f64, b: f64| 100.0 * (a - b) / b.abs();
                 println!(
-                    "onboard tables with a {label} wheel ({} points): steps {}, ΔSd {:.4} mm \
-                     ({:+.1} % of the desktop's)",
-                    coarse.len(),
-                    e.steps(),
-                    dsd * 1e3,
-                    100.0 * (dsd - dsd_d) / dsd_d.abs()
+                    "{:<30} replay ΔSd {:.4} mm ({:+.1} %) | 20 259 km: {} steps, ΔSd {:.4} mm \
+                     ({:+.1} %), ΔqR {:.4} mm ({:+.1} %), mean |ΔSd − desktop's| every \
+                     1000 km {:.4} mm ({:.1} %), worn depth: largest difference {:.4} mm \
+                     ({:.1} % of the desktop's largest {:.4} mm)",
+                    x.label,
+                    x.short * 1e3,
+                    pct(x.short, desk.short),
+                    x.long.0.len(),
+                    dl * 1e3,
+                    pct(dl, dd),
+                    x.long.2 * 1e3,
+                    pct(x.long.2, desk.long.2),
+                    acc / n as f64 * 1e3,
+                    100.0 * acc / n as f64 / dd.abs(),
+                    worst * 1e3,
+                    100.0 * worst / peak,
+                    peak * 1e3
                 );
             }
+            let path: Vec<String> = desk
+                .long
+                .0
+                .iter()
+                .map(|(s, v)| format!("{:.0}:{:.3}", s / 1e3, v * 1e3))
+                .collect();
+            println!("desktop ΔSd path (km:mm): {}", path.join(" "));
+            let path: Vec<String> = runs[1]
+                .long
+                .0
+                .iter()
+                .map(|(s, v)| format!("{:.0}:{:.3}", s / 1e3, v * 1e3))
+                .collect();
+            println!("onboard ΔSd path (km:mm): {}", path.join(" "));
         })
         .unwrap()
         .join()

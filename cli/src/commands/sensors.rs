@@ -90,6 +90,11 @@ pub struct DeriveArgs {
     /// Take the roll coefficient of the built-in coach model with this vehicle file.
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
+    /// The log stands for this many passes over the same line: every record's distance is
+    /// multiplied by it (a long-run usage replay in one pass of the line, records in log order;
+    /// the estimator only sums distances per type curve between its wear steps).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub passes: u32,
 }
 
 /// Runs a `sensors` subcommand.
@@ -194,14 +199,30 @@ fn derive(a: &DeriveArgs) -> Result<()> {
         }
     }
     recs.extend(fe.flush());
+    if a.passes == 0 {
+        bail!("--passes must be at least 1");
+    }
+    let passes = f64::from(a.passes);
+    for r in &mut recs {
+        r.distance *= passes;
+    }
     super::emit(Some(&a.out), &sensorlog::usage_csv(&recs))?;
     eprintln!(
-        "{}: {} records from {} samples ({} rejected), {:.1} m, gyro bias estimate {:.4e} rad/s",
+        "{}: {} records from {} samples ({} rejected), {:.1} m{}, gyro bias estimate {:.4e} rad/s",
         a.out.display(),
         recs.len(),
         samples.len(),
         fe.rejected(),
         fe.distance(),
+        if a.passes > 1 {
+            format!(
+                " × {} passes = {:.1} km",
+                a.passes,
+                fe.distance() * passes / 1e3
+            )
+        } else {
+            String::new()
+        },
         fe.bias()
     );
     Ok(())

@@ -947,6 +947,52 @@ impl<'t, const N: usize> Estimator<'t, N> {
         Ok(event)
     }
 
+    /// Wear the pending distance into the profile now: one wear step with the pending
+    /// per-curve distances as weights and `distance_limit = min(params, ΣD)`, as [`push`]
+    /// makes when its criterion is met, whether or not `ΣD` reached the predicted step. A
+    /// depth-limited step carries the rest over as `push` does (call again). `Ok(None)` if
+    /// nothing is pending. For comparing two estimators at the same worn-in distance (the
+    /// end of a replay) and for a unit that reports its profile before a reprofiling. On `Err`
+    /// nothing changed.
+    ///
+    /// [`push`]: Estimator::push
+    pub fn flush<const M: usize, const C: usize, const F: usize>(
+        &mut self,
+        work: &mut EstimatorWork<N, M, C, F>,
+    ) -> Result<Option<StepReport>, EstimatorError> {
+        let mut pending = self.pending;
+        let sum: f64 = pending.iter().sum();
+        if sum.is_nan() || sum <= 0.0 {
+            return Ok(None);
+        }
+        let limit = self.params.step.distance_limit;
+        let params = WearStepParams {
+            distance_limit: limit.min(sum),
+            ..self.params.step
+        };
+        self.accumulate(&pending, work, &params)?;
+        let report = wearstep::apply_step(
+            core::slice::from_mut(&mut self.profile),
+            &params,
+            &mut work.wear,
+        )
+        .map_err(EstimatorError::Step)?;
+        let l = report.distance;
+        if l < sum {
+            let f = (sum - l) / sum;
+            for p in pending.iter_mut() {
+                *p *= f;
+            }
+        } else {
+            pending = [0.0; MAX_CURVES];
+        }
+        self.pending = pending;
+        self.l_pred = Some(predicted(&report, self.params.step.depth_limit));
+        self.max_wear += report.max_depth;
+        self.steps = self.steps.saturating_add(1);
+        Ok(Some(report))
+    }
+
     /// The current wheel profile.
     pub fn profile(&self) -> &Profile<N> {
         &self.profile
