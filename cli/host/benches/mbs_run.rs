@@ -4,10 +4,11 @@
 //! tables of the case's rail pair (rebuilt for every profile) and the time integration; the
 //! creep-force table is built once per process (first call, outside the timing).
 //!
-//! Before the criterion run it prints this thread's CPU time of one run of every case of the
-//! set at the set's steps (0.5 ms, 2 ms on the wide curves), at 0.5 ms throughout, at the former
-//! 0.2 ms and at the model's default 2 ms (too coarse for the flange wear, docs/performance.md), so the whole set's CPU time (the sum; `run_all`
-//! spreads the cases over the cores) is visible too.
+//! Before the criterion run it prints this thread's CPU time and step count of one run of every
+//! case of the set at the set's steps (2 ms, 0.5 ms near flange contact), at 0.5 ms throughout, at
+//! 0.2 ms throughout (the reference) and at 2 ms throughout (too coarse for the flange wear,
+//! docs/performance.md), so the whole set's CPU time (the sum; `run_all` spreads the cases over
+//! the cores) is visible too.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use wearcore_host::mbs::{self, load_rails, load_wheel};
@@ -24,11 +25,13 @@ fn thread_cpu() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-/// The set with one step for every curve (the curves' own `step_ms` removed).
+/// The set with one step for every curve (the curves' own `step_ms` and the flange step
+/// removed).
 fn with_step(set: &SimSet, step: f64) -> SimSet {
     let mut s = set.clone();
     if let MbsSpec::Builtin(b) = &mut s.mbs {
         b.step = step;
+        b.flange_step = None;
     }
     for c in &mut s.curves {
         c.step = None;
@@ -57,12 +60,15 @@ fn bench(c: &mut Criterion) {
     for (label, s) in variants {
         let mut total = 0.0;
         for case in &s.cases() {
+            let mut steps = 0u64;
             let c0 = thread_cpu();
-            let n = mbs::run_case(&s, case, &wheels, &rails).unwrap().len();
+            let n = mbs::run_case_observed(&s, case, &wheels, &rails, &mut |_| steps += 1)
+                .unwrap()
+                .len();
             let cpu = c0.zip(thread_cpu()).map_or(f64::NAN, |(a, b)| b - a);
             total += cpu;
             eprintln!(
-                "mbs_run ({label}): {:<22} {cpu:.3} s CPU, {n} records",
+                "mbs_run ({label}): {:<22} {cpu:.3} s CPU, {steps} steps, {n} records",
                 case.name
             );
         }

@@ -273,6 +273,9 @@ pub enum MbsSpec {
 pub struct BuiltinMbs {
     /// Integration step \[s\] (default [`crate::sim::vehicle::DEFAULT_STEP`]).
     pub step: f64,
+    /// Step while a wheel is in or near flange contact \[s\] (`flange_step_ms`; `None` = `step`
+    /// throughout; [`crate::sim::vehicle::SimOptions::flange_step`]).
+    pub flange_step: Option<f64>,
     /// Default seed of the irregularity realisations (a curve's `seed` overrides it).
     pub seed: u64,
     /// Creep-force table grid.
@@ -569,6 +572,7 @@ struct RawSmoothing {
 struct RawMbs {
     kind: Option<String>,
     step_ms: Option<f64>,
+    flange_step_ms: Option<f64>,
     seed: Option<u64>,
     creep_grid: Option<String>,
     contact_step_mm: Option<f64>,
@@ -1241,6 +1245,7 @@ fn mbs_spec(m: &RawMbs, rel: &dyn Fn(&str) -> PathBuf, doc: &Doc) -> Result<(Mbs
     let kind = m.kind.as_deref().unwrap_or("builtin");
     let builtin_only = [
         ("step_ms", m.step_ms.is_some()),
+        ("flange_step_ms", m.flange_step_ms.is_some()),
         ("creep_grid", m.creep_grid.is_some()),
         ("contact_step_mm", m.contact_step_mm.is_some()),
     ];
@@ -1260,6 +1265,19 @@ fn mbs_spec(m: &RawMbs, rel: &dyn Fn(&str) -> PathBuf, doc: &Doc) -> Result<(Mbs
             }
             let step = m.step_ms.unwrap_or(crate::sim::vehicle::DEFAULT_STEP * 1e3);
             let step_s = in_range_si(step, &at("step_ms"), "ms", MIN_STEP_MS, MAX_STEP_MS, 1e-3)?;
+            let flange_step = m
+                .flange_step_ms
+                .map(|f| {
+                    in_range_si(
+                        f,
+                        &at("flange_step_ms"),
+                        "ms",
+                        MIN_STEP_MS,
+                        MAX_STEP_MS,
+                        1e-3,
+                    )
+                })
+                .transpose()?;
             let creep_grid = match m.creep_grid.as_deref().unwrap_or("default") {
                 "default" => CreepGridChoice::Default,
                 "coarse" => CreepGridChoice::Coarse,
@@ -1279,6 +1297,7 @@ fn mbs_spec(m: &RawMbs, rel: &dyn Fn(&str) -> PathBuf, doc: &Doc) -> Result<(Mbs
             Ok((
                 MbsSpec::Builtin(BuiltinMbs {
                     step: step_s,
+                    flange_step,
                     seed,
                     creep_grid,
                     contact_step,

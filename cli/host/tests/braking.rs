@@ -278,8 +278,10 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 }
 
 /// Digest of the record CSV of [`zero_braking_set`]'s case, computed with the code before
-/// braking existed (commit 21ce1f6).
-const ZERO_BRAKING_DIGEST: u64 = 0xd30a_5afa_ed41_776c;
+/// braking existed (commit 21ce1f6); re-pinned when the RK4 steps began to end on the kinks of
+/// the right-hand side (docs/simulation.md "Time integration and output"), which changes every
+/// record slightly (the braking code itself did not change).
+const ZERO_BRAKING_DIGEST: u64 = 0x5028_42bc_0b88_abd1;
 
 /// A curve with cant, irregularity and flange-near contacts, without `braking_ms2`.
 fn zero_braking_set(extra: &str) -> SimSet {

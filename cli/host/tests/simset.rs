@@ -1160,3 +1160,84 @@ fn curve_step_overrides_the_set_step() {
     ));
     assert!(e.contains("step_ms") && e.contains("external"), "{e}");
 }
+
+/// `[mbs] flange_step_ms` refines the step only near flange contact: on straight track (no
+/// flange contact) the records are bit-identical to those without it; on a sharp curve whose
+/// leading wheelset runs on its flange they come close to the run at the flange step
+/// throughout and differ from the run at the set step; out-of-range values and the key with an
+/// external MBS are errors naming it.
+#[test]
+fn flange_step_refines_only_near_flange_contact() {
+    use wearcore_host::simset::MbsSpec;
+    let set = |mbs: &str, radius: &str| {
+        let text = format!(
+            "{}[mbs]\n{mbs}\ncreep_grid = \"coarse\"\ncontact_step_mm = 0.2\n\n\
+             [[curve]]\nname = \"c\"\nradius = {radius}\nspeed_kmh = 60\nlength = 8\n\
+             entry = 4\nexit = 2\nirregularity = \"low\"\nseed = 3\nweight = 1\n",
+            head()
+        );
+        SimSet::from_toml_str(&text, "flange.toml").unwrap()
+    };
+    let mixed = "step_ms = 2\nflange_step_ms = 0.5";
+    match &set(mixed, "250").mbs {
+        MbsSpec::Builtin(b) => assert_eq!((b.step, b.flange_step), (2e-3, Some(0.5e-3))),
+        MbsSpec::External(_) => panic!("built-in expected"),
+    }
+    let rails = mbs::load_rails(&set(mixed, "250")).unwrap();
+    let wheel = mbs::load_wheel(&set(mixed, "250")).unwrap();
+    let run = |s: &SimSet| mbs::run_case(s, &s.cases()[0], &[&*wheel], &rails).unwrap();
+    assert_eq!(
+        run(&set(mixed, "\"straight\"")),
+        run(&set("step_ms = 2", "\"straight\"")),
+        "no flange contact: the flange step must not change the records"
+    );
+    let (m, fine, coarse) = (
+        run(&set(mixed, "250")),
+        run(&set("step_ms = 0.5", "250")),
+        run(&set("step_ms = 2", "250")),
+    );
+    // Sum of the flange normal forces (γ > 0.5 rad) per sample and wheel.
+    let flange = |r: &[wearcore_host::record::SampleRecord]| {
+        let mut v: Vec<((u64, &str), f64)> = Vec::new();
+        for x in r {
+            let key = (x.distance.to_bits(), x.wheel);
+            let n = if x.result.angle > 0.5 {
+                x.result.normal
+            } else {
+                0.0
+            };
+            match v.last_mut() {
+                Some((k, s)) if *k == key => *s += n,
+                _ => v.push((key, n)),
+            }
+        }
+        v.into_iter().map(|(_, n)| n).collect::<Vec<f64>>()
+    };
+    let (fm, ff, fc) = (flange(&m), flange(&fine), flange(&coarse));
+    assert!(ff.iter().any(|&n| n > 5e3), "the curve must load a flange");
+    let worst = |a: &[f64], b: &[f64]| {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let (dm, dc) = (worst(&fm, &ff), worst(&fc, &ff));
+    eprintln!("flange force vs 0.5 ms: flange step {dm:.1} N, 2 ms {dc:.1} N");
+    assert!(dm < 0.25 * dc, "flange step {dm} N, 2 ms {dc} N");
+
+    let h = head();
+    let curve =
+        "[[curve]]\nname = \"bad\"\nradius = 500\nspeed_kmh = 80\nlength = 100\nweight = 1\n";
+    for v in ["0", "-1", "6", "nan"] {
+        let e = err(&format!("{h}[mbs]\nflange_step_ms = {v}\n\n{curve}"));
+        assert!(e.contains("mbs.flange_step_ms"), "{v}: {e}");
+    }
+    let e = err(&format!(
+        "{h}[mbs]\nkind = \"external\"\ncommand = \"x {{out}}\"\nflange_step_ms = 0.5\n\n{curve}"
+    ));
+    assert!(
+        e.contains("flange_step_ms") && e.contains("external"),
+        "{e}"
+    );
+}

@@ -142,6 +142,7 @@ pub fn run_observed(
     // every wheelset at the curve's constant speed; 0 = free rolling, bit for bit.
     let so = SimOptions {
         step: case.step.unwrap_or(opts.step),
+        flange_step: opts.flange_step,
         sample_spacing: set.sample_length,
         braking: case.braking(),
         ..SimOptions::default()

@@ -1,7 +1,8 @@
 //! Passenger-coach model of the built-in vehicle–track simulation (docs/simulation.md, "Vehicle
 //! model"): a car body on two two-axle bogies, 15 lateral degrees of freedom plus 18 track and
-//! vertical ones, tabulated wheel–rail contact ([`ContactTable`], [`CreepTable`]), fixed-step
-//! classical Runge–Kutta integration (default 2 ms, samples on step boundaries).
+//! vertical ones, tabulated wheel–rail contact ([`ContactTable`], [`CreepTable`]), RK4
+//! integration (default step 2 ms; steps end on the samples and on the kinks of the
+//! right-hand side, a finer step near flange contact on request; [`simulate`]).
 //!
 //! # Degrees of freedom and frames
 //! Track frame of docs/conventions.md (x forward, y left, z up). Every body is described in the
@@ -72,6 +73,9 @@ pub const NQ: usize = NDOF + NEXTRA;
 /// Track coordinate step of the central differences of the vertical level (slope and
 /// curvature, for the wheelset's vertical velocity and acceleration) \[m\].
 pub const LEVEL_DIFF_STEP: f64 = 0.25;
+/// Contact angle above which a contact counts as a flange contact \[rad\] (≈ 29°;
+/// [`Vehicle::near_flange`]).
+pub const FLANGE_ANGLE: f64 = 0.5;
 /// Default integration step \[s\] (classical RK4).
 pub const DEFAULT_STEP: f64 = 2e-3;
 /// Speed-proportional cap of the step \[s²/m\]: the step used is at most `STEP_PER_SPEED · V`
@@ -453,8 +457,13 @@ pub struct SimTables<'a> {
 /// Options of [`simulate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimOptions {
-    /// Integration step \[s\] (default [`DEFAULT_STEP`]).
+    /// Integration step \[s\] (default [`DEFAULT_STEP`]): the largest step, used while no
+    /// wheel is near flange contact when `flange_step` is set.
     pub step: f64,
+    /// Step \[s\] while a wheel is in or near flange contact ([`Vehicle::near_flange`]; `None`
+    /// = `step` throughout). The loaded flange makes the wheelset's lateral motion a stiff
+    /// oscillation (≈ 150 Hz on the worn high rail) that RK4 at 2 ms damps (docs/simulation.md).
+    pub flange_step: Option<f64>,
     /// Track coordinate of the car-body centre at `t = 0` \[m\] (default 0).
     pub start: f64,
     /// Track coordinate of the car-body centre at the end \[m\] (default: the layout's length).
@@ -473,6 +482,7 @@ impl Default for SimOptions {
     fn default() -> Self {
         Self {
             step: DEFAULT_STEP,
+            flange_step: None,
             start: 0.0,
             end: None,
             sample_spacing: None,
@@ -734,6 +744,24 @@ impl<'a> Vehicle<'a> {
                 (z0, (zp - zm) / (2.0 * d), (zp - 2.0 * z0 + zm) / (d * d))
             }
         }
+    }
+
+    /// `true` if a wheel of any wheelset is in or near flange contact at car-body position
+    /// `s_c` and state `x` (the `(q, v)` of the integration): its contact table tracks a point
+    /// with a contact angle above [`FLANGE_ANGLE`] (i.e. within the table's tracking separation,
+    /// 0.5 mm of vertical gap, of the contact; [`ContactTableParams::separation`]).
+    pub fn near_flange(&self, s_c: f64, x: &[f64; 2 * NQ]) -> bool {
+        (0..4).any(|w| {
+            let s = s_c + self.x[w];
+            let rail_y = if self.frozen[w] { 0.0 } else { x[NDOF + w] };
+            let y_rel = x[2 * w] - rail_y - self.alignment(s);
+            self.tables.contact.get(w).is_some_and(|t| {
+                t.lookup(y_rel)
+                    .wheels
+                    .iter()
+                    .any(|ws| ws.points().iter().any(|p| p.angle.abs() > FLANGE_ANGLE))
+            })
+        })
     }
 
     /// Largest step \[s\] for which the explicit RK4 integration of the track DOFs is safely
@@ -1324,7 +1352,9 @@ pub struct BodyState {
 }
 
 /// Runs the coach over `layout` at the layout's speed from rest in the centred position
-/// (docs/simulation.md, "Vehicle model"): classical RK4 with the fixed step `opts.step`, one
+/// (docs/simulation.md, "Vehicle model"): classical RK4 with steps of at most `opts.step`
+/// (`opts.flange_step` near flange contact) ending on the samples and the kinks of the
+/// right-hand side ("Time integration and output"), one
 /// sample per `opts.sample_spacing` of running distance (the first at the start).
 pub fn simulate(
     params: &VehicleParams,
@@ -1336,8 +1366,9 @@ pub fn simulate(
     simulate_observed(params, layout, irregularity, tables, opts, &mut |_| {})
 }
 
-/// [`simulate`] that also hands the car-body state of every integration step but the last to
-/// `observe` (in time order, every `h`; the records are bit-identical to [`simulate`]'s).
+/// [`simulate`] that also hands the car-body state at the start of every integration step to
+/// `observe` (in time order; the steps are not equally long, [`simulate`]; the records are
+/// bit-identical to [`simulate`]'s).
 pub fn simulate_observed(
     params: &VehicleParams,
     layout: &TrackLayout,
@@ -1363,12 +1394,20 @@ pub fn simulate_observed(
         bail!("sample spacing must be > 0");
     }
     let length = end - opts.start;
-    // Steps per sample: the step is reduced (never enlarged) so that every sample falls exactly
-    // on a step boundary (no timing offset between the sample distance and the state).
-    let h = h.min(STEP_PER_SPEED * v).min(veh.track_step_limit());
-    let per_sample = (math::ceil(spacing / (v * h)) as u64).max(1);
-    let h = spacing / (v * per_sample as f64);
-    let steps = math::ceil(length / (v * h) - 1e-9) as u64;
+    let h_max = h.min(STEP_PER_SPEED * v).min(veh.track_step_limit());
+    let h_flange = match opts.flange_step {
+        None => h_max,
+        Some(hf) if hf.is_finite() && hf > 0.0 && hf <= 5e-3 => hf.min(h_max),
+        Some(hf) => bail!("flange-contact step must lie in (0, 5 ms], got {hf} s"),
+    };
+    // Break points of the step sequence in running distance `d = s_c − start`
+    // (docs/simulation.md "Time integration and output"): the samples (every `spacing`) and the
+    // kinks of the right-hand side in time (a body passing a layout section boundary, a
+    // wheelset — or the ± LEVEL_DIFF_STEP points of its level differences — passing an
+    // irregularity sample). RK4 loses its order on a step that contains a kink; between break
+    // points the steps are equal and ≤ `h_max` (≤ the flange step near flange contact).
+    let merge = 1e-6 * v * h_max;
+    let kinks = kink_distances(&veh, irregularity, opts.start, length, merge);
     let mut x = [0.0; 2 * NQ];
     for (w, &y0) in opts.initial_lateral.iter().enumerate() {
         if !y0.is_finite() {
@@ -1379,43 +1418,153 @@ pub fn simulate_observed(
     let mut out = Vec::new();
     let mut contacts = [WheelsetResult::default(); 4];
     let mut hints = [(f64::NAN, f64::NAN); 4];
-    for n in 0..=steps {
-        let t = n as f64 * h;
-        let dist = v * t;
-        let s_c = opts.start + dist;
-        if n % per_sample == 0 {
-            let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
-            let vv: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
-            veh.forces_full(s_c, &q, &vv, Some(&mut contacts), None)?;
-            push_records(&mut out, dist, t, &x, &contacts);
-        }
-        if n == steps {
+    let record = |out: &mut Vec<SampleRecord>,
+                  contacts: &mut [WheelsetResult; 4],
+                  x: &[f64; 2 * NQ],
+                  dist: f64|
+     -> Result<()> {
+        let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
+        let vv: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
+        veh.forces_full(opts.start + dist, &q, &vv, Some(contacts), None)?;
+        push_records(out, dist, dist / v, x, contacts);
+        Ok(())
+    };
+    record(&mut out, &mut contacts, &x, 0.0)?;
+    let mut ki = 0;
+    let mut k: u64 = 0;
+    loop {
+        let a = k as f64 * spacing;
+        if a >= length - merge {
             break;
         }
-        // Classical RK4.
-        let k1 = veh.derivative(s_c, &x, &mut hints)?;
-        observe(&BodyState {
-            t,
-            s: s_c,
-            lateral: x[12],
-            yaw: x[13],
-            roll: x[14],
-            lateral_velocity: x[NQ + 12],
-            yaw_velocity: x[NQ + 13],
-            roll_velocity: x[NQ + 14],
-            lateral_acceleration: k1[NQ + 12],
-        });
-        let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k1), &mut hints)?;
-        let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(&x, 0.5 * h, &k2), &mut hints)?;
-        let k4 = veh.derivative(s_c + v * h, &axpy(&x, h, &k3), &mut hints)?;
-        for i in 0..2 * NQ {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let next = (k + 1) as f64 * spacing;
+        let (b, sample) = if next <= length + merge {
+            (next, true)
+        } else {
+            (length, false)
+        };
+        let mut d0 = a;
+        while ki < kinks.len() && kinks[ki] <= d0 + merge {
+            ki += 1;
         }
-        if x.iter().any(|e| !e.is_finite()) {
-            bail!("integration diverged at t = {t:.4} s (step {h} s too large?)");
+        loop {
+            let d1 = match kinks.get(ki) {
+                Some(&kd) if kd < b - merge => {
+                    ki += 1;
+                    kd
+                }
+                _ => b,
+            };
+            // Equal steps from `base` to the break point, of at most the flange step while a
+            // wheel is near flange contact (the state at the start of each step decides) and of
+            // at most `h_max` otherwise; where that changes, the rest is divided anew.
+            let (mut base, mut fine, mut m, mut j) = (d0, None, 1u64, 0u64);
+            while fine.is_none() || j < m {
+                let dist = base + (d1 - base) * (j as f64 / m as f64);
+                let near = h_flange < h_max && veh.near_flange(opts.start + dist, &x);
+                if fine != Some(near) {
+                    let hc = if near { h_flange } else { h_max };
+                    base = dist;
+                    fine = Some(near);
+                    m = (math::ceil((d1 - base) / (v * hc) - 1e-9) as u64).max(1);
+                    j = 0;
+                }
+                let hs = (d1 - base) / (v * m as f64);
+                rk4_step(
+                    &veh,
+                    opts.start + dist,
+                    dist / v,
+                    hs,
+                    &mut x,
+                    &mut hints,
+                    observe,
+                )?;
+                j += 1;
+            }
+            d0 = d1;
+            if d1 == b {
+                break;
+            }
         }
+        if sample {
+            record(&mut out, &mut contacts, &x, b)?;
+        }
+        k += 1;
     }
     Ok(out)
+}
+
+/// Running distances `d = s_c − start` in `(merge, length − merge)`, sorted, at which the
+/// right-hand side of the equations of motion has a kink in time (see [`simulate_observed`]);
+/// break points closer than `merge` to the previous one are dropped.
+fn kink_distances(
+    veh: &Vehicle<'_>,
+    irregularity: Option<&Irregularity>,
+    start: f64,
+    length: f64,
+    merge: f64,
+) -> Vec<f64> {
+    let x = veh.offsets();
+    let mut k = Vec::new();
+    for &xi in &x {
+        for bnd in veh.layout().boundaries() {
+            k.push(bnd - xi - start);
+        }
+    }
+    if let Some(irr) = irregularity {
+        for &xw in &x[..4] {
+            for &node in irr.distance() {
+                for shift in [-LEVEL_DIFF_STEP, 0.0, LEVEL_DIFF_STEP] {
+                    k.push(node + shift - xw - start);
+                }
+            }
+        }
+    }
+    k.retain(|d| d.is_finite() && *d > merge && *d < length - merge);
+    k.sort_by(f64::total_cmp);
+    let mut out: Vec<f64> = Vec::with_capacity(k.len());
+    for d in k {
+        if out.last().map_or(true, |&l| d > l + merge) {
+            out.push(d);
+        }
+    }
+    out
+}
+
+/// One classical RK4 step of length `h` from `x` at car-body position `s_c` (time `t`); hands
+/// the car-body state at its start to `observe`.
+fn rk4_step(
+    veh: &Vehicle<'_>,
+    s_c: f64,
+    t: f64,
+    h: f64,
+    x: &mut [f64; 2 * NQ],
+    hints: &mut [(f64, f64); 4],
+    observe: &mut dyn FnMut(&BodyState),
+) -> Result<()> {
+    let v = veh.layout().speed();
+    let k1 = veh.derivative(s_c, x, hints)?;
+    observe(&BodyState {
+        t,
+        s: s_c,
+        lateral: x[12],
+        yaw: x[13],
+        roll: x[14],
+        lateral_velocity: x[NQ + 12],
+        yaw_velocity: x[NQ + 13],
+        roll_velocity: x[NQ + 14],
+        lateral_acceleration: k1[NQ + 12],
+    });
+    let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k1), hints)?;
+    let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k2), hints)?;
+    let k4 = veh.derivative(s_c + v * h, &axpy(x, h, &k3), hints)?;
+    for i in 0..2 * NQ {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    if x.iter().any(|e| !e.is_finite()) {
+        bail!("integration diverged at t = {t:.4} s (step {h} s too large?)");
+    }
+    Ok(())
 }
 
 /// `u = r0/r_s − 1` of a spin radius.
