@@ -1524,7 +1524,7 @@ fn kink_distances(
     k.sort_by(f64::total_cmp);
     let mut out: Vec<f64> = Vec::with_capacity(k.len());
     for d in k {
-        if out.last().map_or(true, |&l| d > l + merge) {
+        if out.last().is_none_or(|&l| d > l + merge) {
             out.push(d);
         }
     }
