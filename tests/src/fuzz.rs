@@ -16,9 +16,7 @@
 
 use std::path::Path;
 
-use wearcore::capacity::{
-    HostProfile, OnboardEstimator, OnboardEstimatorWork, ONBOARD_WEAR_DY, ONBOARD_WEAR_Y0,
-};
+use wearcore::capacity::{HostProfile, OnboardEstimator, OnboardEstimatorWork, ONBOARD_WEAR_GRID};
 use wearcore::onboard::estimator::{
     validate_record, Estimator, EstimatorError, EstimatorParams, EstimatorWork, Event,
 };
@@ -438,8 +436,7 @@ fn primed_state() -> &'static [u8] {
             OnboardEstimator::restore(ONBOARD_LUT, ONBOARD_STATE, &[], onboard_params())
                 .expect("fixtures/onboard/onboard.state restores");
         let mut work = onboard_work();
-        work.init(ONBOARD_WEAR_Y0, ONBOARD_WEAR_DY)
-            .expect("wear grid");
+        work.init_grid(&ONBOARD_WEAR_GRID).expect("wear grid");
         let line = "100.0,33.3,0.0025,0.1,1";
         let rec = fw_replay::parse_line(line, 2).expect("a good record");
         e.push(&rec, &mut work).expect("the priming record");
@@ -455,8 +452,7 @@ pub fn records(data: &[u8]) {
     let csv = text(data);
     let mut e: Box<OnboardEstimator<'static>> = Box::new(Estimator::empty());
     let mut work = onboard_work();
-    work.init(ONBOARD_WEAR_Y0, ONBOARD_WEAR_DY)
-        .expect("wear grid");
+    work.init_grid(&ONBOARD_WEAR_GRID).expect("wear grid");
     e.restore_into(
         ONBOARD_LUT,
         primed_state(),

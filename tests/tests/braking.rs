@@ -12,12 +12,11 @@
 
 use crate::{fw_expected as expected, fw_replay as replay};
 
-use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
+use expected::{C, F, GRID, M, N, R};
 use wearcore::contact::wheelset::{TrackGeometry, WheelsetGeometry};
 use wearcore::onboard::estimator::{
     classify, ClassifyParams, Estimator, EstimatorWork, UsageRecord,
 };
-use wearcore::profile::{Profile, ProfileKind};
 use wearcore::table::format::{self, Quantisation, RailPoints, Table, TableSpec};
 use wearcore::table::records::{CurveInfo, CurveSamples, SliceSamples, TypeCurveKey, WheelRecord};
 use wearcore::wear::Lubrication;
@@ -83,11 +82,10 @@ fn replay_digest(table: &'static [u8]) -> (u64, u32, (u32, u32)) {
     )
     .unwrap()
     .profile;
-    let coarse = setup::resample_aligned(&fine, expected::PROFILE_STEP).unwrap();
-    let wheel = Profile::<N>::from_slices(ProfileKind::Wheel, coarse.y(), coarse.z()).unwrap();
+    let wheel = crate::firmware::onboard_wheel(&fine);
     let mut est = Box::new(Estimator::<N>::new(table, &wheel, expected::params()).unwrap());
-    let mut work: Box<EstimatorWork<N, M, C, F>> = Box::new(EstimatorWork::empty());
-    work.init(WEAR_Y0, WEAR_DY).unwrap();
+    let mut work: Box<EstimatorWork<N, M, C, F, R>> = Box::new(EstimatorWork::empty());
+    work.init_grid(&GRID).unwrap();
     for r in replay::records(replay::REPLAY_CSV) {
         est.push(&r.unwrap(), &mut work).unwrap();
     }

@@ -16,10 +16,11 @@ use crate::{fw_expected as expected, fw_replay as replay, fw_sensors as sensors}
 use wearcore::onboard::rawlog::RawLog;
 use wearcore::onboard::sensors::FrontEnd;
 
-use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
+use expected::{C, F, GRID, M, N, R};
 use wearcore::capacity::{OnboardEstimator, OnboardEstimatorWork, HOST_POINTS, HOST_WEAR_BINS};
 use wearcore::onboard::estimator::{Estimator, EstimatorWork, UsageRecord};
 use wearcore::profile::{Profile, ProfileKind};
+use wearcore::wear::WearGrid;
 use wearcore_host::setup::{self, LoadOptions};
 use wearcore_host::wearloop::usage::read_usage;
 use wearcore_tests::fixture;
@@ -42,7 +43,7 @@ fn onboard_fixtures_are_reproducible() {
     let table = wearcore_host::lut_build::with_coarse_rails(&short, RAIL_STEP, RAIL_DEPTH).unwrap();
     let t = wearcore::table::format::Table::parse(&table).unwrap();
     for i in 0..t.rails() {
-        assert!(t.rail_points(i).unwrap().len() <= N, "rail {i} exceeds N");
+        assert!(t.rail_points(i).unwrap().len() <= R, "rail {i} exceeds R");
     }
     let fine = setup::load_profile(
         &fixture("profiles/s1002.prw"),
@@ -51,9 +52,7 @@ fn onboard_fixtures_are_reproducible() {
     )
     .unwrap()
     .profile;
-    let coarse = setup::resample_aligned(&fine, expected::PROFILE_STEP).unwrap();
-    assert!(coarse.len() <= N);
-    let wheel = Profile::<N>::from_slices(ProfileKind::Wheel, coarse.y(), coarse.z()).unwrap();
+    let wheel = onboard_wheel(&fine);
     let tb: &'static [u8] = Box::leak(table.clone().into_boxed_slice());
     let est = Estimator::new(tb, &wheel, expected::params()).unwrap();
     let mut slot = vec![0u8; 16_384];
@@ -83,6 +82,19 @@ fn onboard_fixtures_are_reproducible() {
         n,
         wheel.len()
     );
+}
+
+/// The onboard wheel: the S1002 as the CLI loads it (0.05 mm), its heights on the edges of the
+/// graded wear grid [`GRID`] (159 knots: 0.5 mm on −42 … +22 mm, 2 mm on the flange back,
+/// 2.375 mm on the field side), so that its knot intervals are the wear bins.
+pub(crate) fn onboard_wheel(fine: &wearcore_host::setup::CliProfile) -> Box<Profile<N>> {
+    let ys: Vec<f64> = (0..=M).map(|k| GRID.edge(k)).collect();
+    assert!(
+        (ys[0] - fine.y_min()).abs() < 1e-9 && (ys[M] - fine.y_max()).abs() < 1e-9,
+        "the grid spans the wheel"
+    );
+    let zs: Vec<f64> = ys.iter().map(|&y| fine.height(y).unwrap()).collect();
+    Box::new(Profile::from_slices(ProfileKind::Wheel, &ys, &zs).unwrap())
 }
 
 /// The firmware embeds the fixture files themselves (not copies).
@@ -138,7 +150,7 @@ fn host_replay_digest_equals_the_firmware_constant() {
             // As the firmware: const placeholders, initialised in place.
             let mut est: Box<OnboardEstimator<'static>> = Box::new(Estimator::empty());
             let mut work: Box<OnboardEstimatorWork> = Box::new(EstimatorWork::empty());
-            work.init(WEAR_Y0, WEAR_DY).unwrap();
+            work.init_grid(&GRID).unwrap();
             let seq = est
                 .restore_into(
                     replay::TABLE,
@@ -225,10 +237,15 @@ fn host_replay_digest_equals_the_firmware_constant() {
 /// byte, before and after pushing records) and the same errors, slot choice included.
 #[test]
 fn restore_into_equals_restore() {
-    fn check<const K: usize, const W: usize>(table: &'static [u8], slot: &[u8], dy: f64) {
+    fn check<const K: usize, const W: usize, const RR: usize>(
+        table: &'static [u8],
+        slot: &[u8],
+        grid: &WearGrid,
+    ) {
         let p = expected::params();
         let (want, seq) = Estimator::<K>::restore(table, slot, &[], p).unwrap();
-        let mut work: Box<EstimatorWork<K, W>> = Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
+        let mut work: Box<EstimatorWork<K, W, 1024, 1024, RR>> = Box::new(EstimatorWork::empty());
+        work.init_grid(grid).unwrap();
         let mut got: Box<Estimator<'static, K>> = Box::new(Estimator::empty());
         assert_eq!(got.restore_into(table, slot, &[], p, &mut work), Ok(seq));
         let save = |e: &Estimator<'static, K>| {
@@ -303,14 +320,15 @@ fn restore_into_equals_restore() {
     std::thread::Builder::new()
         .stack_size(64 << 20)
         .spawn(|| {
-            check::<N, M>(replay::TABLE, replay::INITIAL_STATE, WEAR_DY);
+            check::<N, M, R>(replay::TABLE, replay::INITIAL_STATE, &GRID);
             let t: &'static [u8] = Box::leak(
                 std::fs::read(fixture("onboard/short.lut"))
                     .unwrap()
                     .into_boxed_slice(),
             );
             let st = std::fs::read(fixture("onboard/initial.state")).unwrap();
-            check::<HOST_POINTS, HOST_WEAR_BINS>(t, &st, 0.1e-3);
+            let host = WearGrid::uniform(-0.070, 0.1e-3, HOST_WEAR_BINS).unwrap();
+            check::<HOST_POINTS, HOST_WEAR_BINS, HOST_POINTS>(t, &st, &host);
         })
         .unwrap()
         .join()
@@ -335,9 +353,15 @@ fn firmware_roll_coefficient_is_the_coach_models() {
 /// Pushes `recs` `passes` times, then flushes the pending distance (`Estimator::flush`, so
 /// every configuration has worn in the same distance); returns `(worn distance [m], ΔSd [m])`
 /// after every step, the final ΔSd and ΔqR.
-fn wear_replay<const K: usize, const W: usize, const CC: usize, const FF: usize>(
+fn wear_replay<
+    const K: usize,
+    const W: usize,
+    const CC: usize,
+    const FF: usize,
+    const RR: usize,
+>(
     est: &mut Estimator<'_, K>,
-    work: &mut EstimatorWork<K, W, CC, FF>,
+    work: &mut EstimatorWork<K, W, CC, FF, RR>,
     recs: &[UsageRecord],
     passes: usize,
 ) -> (Vec<(f64, f64)>, f64, f64) {
@@ -386,9 +410,9 @@ fn sd_at(path: &[(f64, f64)], s: f64) -> f64 {
 /// firmware::onboard_wear_against -- --ignored --nocapture` (≈ 1.5 min release; debug is
 /// ≈ 20× slower). Checks only that every flange wore.
 #[test]
-#[ignore = "a measurement (docs/onboard.md §3, issue 17 §3); run it with --release"]
+#[ignore = "12 s release / minutes in debug; fails today: onboard 7.4 % > the desktop's own 7.0 % (docs/onboard.md §3)"]
 fn onboard_wear_against_desktop() {
-    use wearcore::capacity::HOST_WEAR_DY;
+    use wearcore::capacity::{HOST_WEAR_DY, HOST_WEAR_Y0 as WEAR_Y0};
     use wearcore::onboard::estimator::EstimatorParams;
     use wearcore::wearstep::FlangeTracking;
     std::thread::Builder::new()
@@ -421,17 +445,25 @@ fn onboard_wear_against_desktop() {
             }
             // One configuration on both replays: a table, a wheel (0 = the CLI's 0.05 mm),
             // parameters, the wear grid.
-            fn run<const K: usize, const W: usize, const CC: usize, const FF: usize>(
+            #[allow(clippy::too_many_arguments)]
+            fn run<
+                const K: usize,
+                const W: usize,
+                const CC: usize,
+                const FF: usize,
+                const RR: usize,
+            >(
                 label: &str,
                 table: &'static [u8],
                 wheel: &Profile<K>,
                 p: EstimatorParams,
-                dy: f64,
+                grid: &WearGrid,
                 replay: &[UsageRecord],
                 long: &[UsageRecord],
             ) -> Run {
-                let mut work: Box<EstimatorWork<K, W, CC, FF>> =
-                    Box::new(EstimatorWork::new(WEAR_Y0, dy).unwrap());
+                let mut work: Box<EstimatorWork<K, W, CC, FF, RR>> =
+                    Box::new(EstimatorWork::empty());
+                work.init_grid(grid).unwrap();
                 let mut e: Box<Estimator<'static, K>> =
                     Box::new(Estimator::new(table, wheel, p).unwrap());
                 let (_, short, _) = wear_replay(&mut e, &mut work, replay, 1);
@@ -467,71 +499,54 @@ fn onboard_wear_against_desktop() {
                     })
                 })
             };
-            let (d, w1) = (HOST_WEAR_DY, WEAR_DY);
+            let u = |dy: f64, bins: usize| WearGrid::uniform(WEAR_Y0, dy, bins).unwrap();
+            let (d, d05) = (u(HOST_WEAR_DY, 1301), u(0.05e-3, 2601));
             let (r, l) = (&replay[..], &long[..]);
-            let onboard = uniform::<N>(&wheel, expected::PROFILE_STEP);
+            let onboard = onboard_wheel(&wheel);
             let runs = [
-                run::<4096, 1301, 1024, 1024>("desktop", short, &wheel, desk, d, r, l),
-                run::<N, M, C, F>(
+                run::<4096, 1301, 1024, 1024, 4096>("desktop", short, &wheel, desk, &d, r, l),
+                run::<N, M, C, F, R>(
                     "onboard",
                     replay::TABLE,
                     &onboard,
                     expected::params(),
-                    w1,
+                    &GRID,
                     r,
                     l,
                 ),
-                run::<4096, 1301, 1024, 1024>(
+                run::<4096, 1301, 1024, 1024, 4096>(
                     "desktop, tracking to 0.5 µm",
                     short,
                     &wheel,
                     tol(0.5e-6),
-                    d,
+                    &d,
                     r,
                     l,
                 ),
-                run::<4096, 1301, 1024, 1024>(
+                run::<4096, 1301, 1024, 1024, 4096>(
                     "desktop, tracking to 10 µm",
                     short,
                     &wheel,
                     tol(10e-6),
-                    d,
+                    &d,
                     r,
                     l,
                 ),
-                run::<4096, 2601, 1024, 1024>(
+                run::<4096, 2601, 1024, 1024, 4096>(
                     "desktop, wear bins 0.05 mm",
                     short,
                     &wheel,
                     desk,
-                    0.05e-3,
+                    &d05,
                     r,
                     l,
                 ),
-                run::<4096, 1301, 1024, 1024>(
+                run::<4096, 1301, 1024, 1024, 4096>(
                     "desktop, 0.1 mm wheel",
                     short,
                     &uniform::<4096>(&wheel, 0.1e-3),
                     with(&|p| p.step.profile_step = 0.1e-3),
-                    d,
-                    r,
-                    l,
-                ),
-                run::<560, M, C, F>(
-                    "onboard tables, 0.5 mm wheel",
-                    replay::TABLE,
-                    &uniform::<560>(&wheel, 0.5e-3),
-                    EstimatorParams::onboard(0.5e-3),
-                    w1,
-                    r,
-                    l,
-                ),
-                run::<560, M, C, F>(
-                    "onboard tables, 0.25 mm wheel",
-                    replay::TABLE,
-                    &uniform::<560>(&wheel, 0.25e-3),
-                    EstimatorParams::onboard(0.25e-3),
-                    w1,
+                    &d,
                     r,
                     l,
                 ),
@@ -541,6 +556,7 @@ fn onboard_wear_against_desktop() {
                 Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &desk.p0).unwrap()),
                 Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &desk.p1).unwrap()),
             );
+            let mut along = Vec::new();
             for x in &runs {
                 let (a0, a1) = (
                     Box::new(Profile::<4096>::from_points(ProfileKind::Wheel, &x.p0).unwrap()),
@@ -568,6 +584,7 @@ fn onboard_wear_against_desktop() {
                     s += 1000e3;
                 }
                 let pct = |a: f64, b: f64| 100.0 * (a - b) / b.abs();
+                along.push(100.0 * acc / n as f64 / dd.abs());
                 println!(
                     "{:<30} replay ΔSd {:.4} mm ({:+.1} %) | 20 259 km: {} steps, ΔSd {:.4} mm \
                      ({:+.1} %), ΔqR {:.4} mm ({:+.1} %), mean |ΔSd − desktop's| every \
@@ -602,6 +619,16 @@ fn onboard_wear_against_desktop() {
                 .map(|(s, v)| format!("{:.0}:{:.3}", s / 1e3, v * 1e3))
                 .collect();
             println!("onboard ΔSd path (km:mm): {}", path.join(" "));
+            // The criterion (docs/onboard.md §3): the mean |ΔSd − the desktop's| sampled every
+            // 1000 km along the long run, relative to the desktop's final |ΔSd|, must not exceed
+            // the largest such deviation of the desktop from itself under its own numerical
+            // perturbations (runs 2..: tracking resolution, bins, wheel grid), measured here.
+            let own = along[2..].iter().fold(0.0f64, |a, b| a.max(*b));
+            println!(
+                "criterion: onboard {:.1} % against the desktop's own {own:.1} %",
+                along[1]
+            );
+            assert!(along[1] <= own, "onboard {:.1} % > {own:.1} %", along[1]);
         })
         .unwrap()
         .join()

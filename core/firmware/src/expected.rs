@@ -3,7 +3,7 @@
 //! includes this file with `#[path]`): `Estimator::profile_digest` after restoring
 //! `fixtures/onboard/onboard.state` on `fixtures/onboard/onboard.lut` and pushing
 //! `fixtures/onboard/replay.csv` with [`params`], `Estimator<N>` and
-//! `EstimatorWork<N, M, C, F>`. The host test recomputes it on x86_64 from the same inputs (with
+//! `EstimatorWork<N, M, C, F, R>` on the wear grid [`GRID`]. The host test recomputes it on x86_64 from the same inputs (with
 //! the firmware's own parser) and asserts it equals [`EXPECTED_DIGEST`]; the firmware computes
 //! it on the Cortex-M4F under QEMU and exits 0 only if it equals [`EXPECTED_DIGEST`].
 //!
@@ -13,33 +13,38 @@
 
 use wearcore::capacity;
 use wearcore::onboard::estimator::EstimatorParams;
+use wearcore::wear::WearGrid;
 
-/// Profile capacity ([`capacity::ONBOARD_POINTS`]): the onboard wheel (S1002 every 1 mm: 131 points) and the table's rails
-/// (the head every 0.6 mm of arc: 129 points).
+/// Wheel-profile capacity ([`capacity::ONBOARD_POINTS`]): the S1002 on the knots of
+/// [`GRID`] (its 159 edges: 0.5 mm on −42 … +22 mm, 2–2.4 mm outside).
 pub const N: usize = capacity::ONBOARD_POINTS;
-/// Wear-grid bins: −70 mm + 1 mm × 131 (the wheel's lateral extent).
+/// Rail-profile capacity ([`capacity::ONBOARD_RAIL_POINTS`]; the table's rails: the head every
+/// 0.6 mm of arc, 129 points).
+pub const R: usize = capacity::ONBOARD_RAIL_POINTS;
+/// Wear-grid bins ([`GRID`]).
 pub const M: usize = capacity::ONBOARD_WEAR_BINS;
-/// Origin of the wear grid \[m\].
-pub const WEAR_Y0: f64 = capacity::ONBOARD_WEAR_Y0;
-/// Bin width of the wear grid \[m\].
-pub const WEAR_DY: f64 = capacity::ONBOARD_WEAR_DY;
+/// The graded wear grid ([`capacity::ONBOARD_WEAR_GRID`]; its edges are the wheel's knots).
+pub const GRID: WearGrid = capacity::ONBOARD_WEAR_GRID;
 /// Coarse scan points of the contact workspace (a rail head of ≈ 64 mm at the 0.5 mm scan
 /// step: ≈ 137 points).
 pub const C: usize = capacity::ONBOARD_CONTACT_COARSE;
 /// Fine Winkler samples of the contact workspace (16…32 per interpenetration region).
 pub const F: usize = capacity::ONBOARD_CONTACT_FINE;
-/// Resampling step of the updated wheel profile \[m\] (the wheel's knot spacing).
-pub const PROFILE_STEP: f64 = 1e-3;
+/// The wheel's finest knot spacing \[m\] (sets the tracking resolution, 1 % of it).
+pub const FINE_STEP: f64 = 0.5e-3;
 
-/// The estimator parameters of the onboard configuration ([`EstimatorParams::onboard`]): the
-/// defaults, with the updated profile resampled every [`PROFILE_STEP`] (the default 0.05 mm
-/// would need 2601 points) and flange-contact tracking on with warm starts.
+/// The estimator parameters of the onboard configuration: [`EstimatorParams::onboard`] at the
+/// wheel's finest spacing [`FINE_STEP`] (flange-contact tracking on with warm starts, the
+/// shift resolved to 5 µm), and the moved knots kept (`profile_step = 0`): the graded wheel is
+/// not resampled on a uniform grid (docs/onboard.md §3, "Onboard accuracy").
 pub fn params() -> EstimatorParams {
-    EstimatorParams::onboard(PROFILE_STEP)
+    let mut p = EstimatorParams::onboard(FINE_STEP);
+    p.step.profile_step = 0.0;
+    p
 }
 
 /// Profile digest after the replay.
-pub const EXPECTED_DIGEST: u64 = 0x2249_0804_fee8_2ba8;
+pub const EXPECTED_DIGEST: u64 = 0x5c94_aa23_8592_69a0;
 /// Wear steps the replay makes.
 pub const EXPECTED_STEPS: u32 = 3;
 /// Records of the replay the estimator accepts (`Estimator::records`) and rejects.

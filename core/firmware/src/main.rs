@@ -31,7 +31,7 @@ use wearcore::onboard::estimator::{Estimator, EstimatorError, EstimatorWork, Eve
 use wearcore::onboard::rawlog::RawLog;
 use wearcore::onboard::sensors::FrontEnd;
 
-use expected::{C, F, M, N, WEAR_DY, WEAR_Y0};
+use expected::{C, F, GRID, M, N, R};
 
 /// Exit QEMU with `code` (semihosting SYS_EXIT_EXTENDED, 0x20; `debug::exit` only gives 0/1).
 fn exit(code: u32) -> ! {
@@ -371,7 +371,7 @@ fn report_replay(r: &ReplayStats, est: &OnboardEstimator<'static>) {
 /// `EstimatorWork::init` in its own frame.
 #[inline(never)]
 fn init_work(work: &mut OnboardEstimatorWork) {
-    if let Err(e) = work.init(WEAR_Y0, WEAR_DY) {
+    if let Err(e) = work.init_grid(&GRID) {
         hprintln!("EstimatorWork::init failed: {}", kind(&e));
         exit(3)
     }
@@ -535,13 +535,14 @@ fn finish(f: &Figures, est: &OnboardEstimator<'static>) -> ! {
         exit(3)
     }
     hprintln!(
-        "size_of: Estimator<{}> {} bytes, EstimatorWork<{}, {}, {}, {}> {} bytes",
+        "size_of: Estimator<{}> {} bytes, EstimatorWork<{}, {}, {}, {}, {}> {} bytes",
         N,
         core::mem::size_of::<OnboardEstimator<'static>>(),
         N,
         M,
         C,
         F,
+        R,
         core::mem::size_of::<OnboardEstimatorWork>()
     );
     let want = expected::EXPECTED_DIGEST;

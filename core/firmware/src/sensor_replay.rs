@@ -77,6 +77,6 @@ pub fn digest_estimator<const N: usize>(h: u64, est: &Estimator<'_, N>) -> u64 {
 }
 
 /// Digest of the sensor replay after the record replay (host = target = this).
-pub const EXPECTED_SENSOR_DIGEST: u64 = 0xc7d7_7309_9831_c644;
+pub const EXPECTED_SENSOR_DIGEST: u64 = 0x9f72_739d_8991_c53d;
 /// Samples of the log and records the front end derives from it (flush included).
 pub const EXPECTED_SENSOR_RECORDS: (u32, u32) = (2964, 142);

@@ -561,10 +561,12 @@ impl<const C: usize, const F: usize> ContactWork<C, F> {
 }
 
 /// The contact problem of one wheelset on its track: profiles (borrowed), dimensions, parameters.
+/// `N` is the capacity of the wheel profiles, `R` that of the mounted rails (the same by
+/// default; an onboard unit stores its coarse rails in fewer points than its wheel).
 #[derive(Clone, Copy)]
-pub struct ContactGeometry<'a, const N: usize> {
+pub struct ContactGeometry<'a, const N: usize, const R: usize = N> {
     wheels: [&'a Profile<N>; 2],
-    rails: [&'a MountedRail<N>; 2],
+    rails: [&'a MountedRail<R>; 2],
     /// Wheelset dimensions.
     pub wheelset: WheelsetGeometry,
     /// Track gauge (the rail inclination is already in the mounted rails).
@@ -680,12 +682,12 @@ impl<'p, const N: usize> Cursor<'p, N> {
     }
 }
 
-impl<'a, const N: usize> ContactGeometry<'a, N> {
+impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
     /// Set up the problem. `wheels` and `rails` are `[left, right]`; the same profile may be
     /// borrowed for both sides (profiles are stored side-agnostic, see docs/conventions.md).
     pub fn new(
         wheels: [&'a Profile<N>; 2],
-        rails: [&'a MountedRail<N>; 2],
+        rails: [&'a MountedRail<R>; 2],
         wheelset: WheelsetGeometry,
         track: &TrackGeometry,
         params: DetectionParams,
@@ -725,7 +727,7 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
         }
     }
 
-    fn profiles(&self, side: Side) -> (&'a Profile<N>, &'a MountedRail<N>) {
+    fn profiles(&self, side: Side) -> (&'a Profile<N>, &'a MountedRail<R>) {
         match side {
             Side::Left => (self.wheels[0], self.rails[0]),
             Side::Right => (self.wheels[1], self.rails[1]),
@@ -737,9 +739,9 @@ impl<'a, const N: usize> ContactGeometry<'a, N> {
     fn gap_with(
         &self,
         pose: &SidePose,
-        rail: &MountedRail<N>,
+        rail: &MountedRail<R>,
         wc: &mut Cursor<'_, N>,
-        rc: &mut Cursor<'_, N>,
+        rc: &mut Cursor<'_, R>,
         s: f64,
     ) -> Option<GapEval> {
         let wv = wc.eval(s)?;

@@ -60,8 +60,8 @@ impl LateralGrid {
 /// Solve every position of `grid` with the wheel loads `loads` (`[left, right]`, N) and call
 /// `row` with each result in increasing `y`. The roll iteration of each position starts from the
 /// previous position's roll. Stops at the first error (returned with its position index).
-pub fn sweep<const N: usize, const C: usize, const F: usize>(
-    geometry: &ContactGeometry<'_, N>,
+pub fn sweep<const N: usize, const R: usize, const C: usize, const F: usize>(
+    geometry: &ContactGeometry<'_, N, R>,
     grid: &LateralGrid,
     loads: [f64; 2],
     work: &mut ContactWork<C, F>,
@@ -96,8 +96,8 @@ pub fn sweep<const N: usize, const C: usize, const F: usize>(
 /// Fill `out` with `Δr(y) = r_left − r_right` \[m\] on `grid` (rigid contact, main points) and
 /// return the number of values. A position where a wheel has no contact is an error
 /// ([`ContactError::NoConvergence`] at its index), since Δr is undefined there.
-pub fn delta_r_table<const N: usize, const C: usize, const F: usize>(
-    geometry: &ContactGeometry<'_, N>,
+pub fn delta_r_table<const N: usize, const R: usize, const C: usize, const F: usize>(
+    geometry: &ContactGeometry<'_, N, R>,
     grid: &LateralGrid,
     work: &mut ContactWork<C, F>,
     out: &mut [f64],

@@ -111,6 +111,7 @@ use crate::onboard::state::{self, StateError};
 use crate::profile::{Profile, ProfileError, ProfileKind};
 use crate::table::format::{LutError, Table};
 use crate::table::records::CurveSamples;
+use crate::wear::WearGrid;
 use crate::wearstep::{self, Rig, StepReport, WearStepError, WearStepParams, WearWork};
 
 pub use super::classify::{
@@ -307,14 +308,17 @@ pub struct EstimatorWork<
     const M: usize,
     const C: usize = 1024,
     const F: usize = 1024,
+    const R: usize = N,
 > {
     wear: WearWork<N, M, 1, C, F>,
-    rail: MountedRail<N>,
+    rail: MountedRail<R>,
     /// `(payload CRC, header CRC, length, rail index)` of the mounted rail.
     mounted: Option<(u32, u32, usize, usize)>,
 }
 
-impl<const N: usize, const M: usize, const C: usize, const F: usize> EstimatorWork<N, M, C, F> {
+impl<const N: usize, const M: usize, const C: usize, const F: usize, const R: usize>
+    EstimatorWork<N, M, C, F, R>
+{
     /// An all-zero workspace without a grid (`const`: a `static` gets it without a temporary on
     /// the stack, e.g. in firmware). [`Self::init`] it before use.
     pub const fn empty() -> Self {
@@ -330,6 +334,13 @@ impl<const N: usize, const M: usize, const C: usize, const F: usize> EstimatorWo
     pub fn init(&mut self, y0: f64, dy: f64) -> Result<(), EstimatorError> {
         self.mounted = None;
         self.wear.init(y0, dy).map_err(EstimatorError::Step)
+    }
+
+    /// In place: the wear grid `grid` (uniform or piecewise uniform, `M` bins, e.g. fine where
+    /// the wheel wears: [`crate::capacity::ONBOARD_WEAR_GRID`]); forgets the mounted rail.
+    pub fn init_grid(&mut self, grid: &WearGrid) -> Result<(), EstimatorError> {
+        self.mounted = None;
+        self.wear.init_grid(grid).map_err(EstimatorError::Step)
     }
 
     /// Workspace with the wear grid `y0 + k·dy`, `k = 0..M` (by value: box it on the host, or
@@ -358,10 +369,10 @@ impl<const N: usize, const M: usize, const C: usize, const F: usize> EstimatorWo
                 what: "rail index",
                 value: i,
             }))?;
-        if points.len() > N {
+        if points.len() > R {
             return Err(EstimatorError::Table(LutError::Profile(
                 ProfileError::Capacity {
-                    capacity: N,
+                    capacity: R,
                     needed: points.len(),
                 },
             )));
@@ -813,10 +824,10 @@ impl<'t, const N: usize> Estimator<'t, N> {
     }
 
     /// Accumulate every curve with the weights `w` into `work` (curve order of the table).
-    fn accumulate<const M: usize, const C: usize, const F: usize>(
+    fn accumulate<const M: usize, const C: usize, const F: usize, const R: usize>(
         &self,
         w: &[f64; MAX_CURVES],
-        work: &mut EstimatorWork<N, M, C, F>,
+        work: &mut EstimatorWork<N, M, C, F, R>,
         params: &WearStepParams,
     ) -> Result<(), EstimatorError> {
         work.wear.clear();
@@ -854,9 +865,9 @@ impl<'t, const N: usize> Estimator<'t, N> {
     }
 
     /// `L_pred` from a wear step with the design weights on a copy of the profile.
-    fn predict<const M: usize, const C: usize, const F: usize>(
+    fn predict<const M: usize, const C: usize, const F: usize, const R: usize>(
         &mut self,
-        work: &mut EstimatorWork<N, M, C, F>,
+        work: &mut EstimatorWork<N, M, C, F, R>,
     ) -> Result<f64, EstimatorError> {
         let mut w = [0.0; MAX_CURVES];
         for (i, o) in w.iter_mut().enumerate().take(self.table.curves()) {
@@ -877,10 +888,10 @@ impl<'t, const N: usize> Estimator<'t, N> {
 
     /// Feed one record: reject it, or classify and accumulate it and run a wear step if the
     /// criterion is met (module docs). On `Err` nothing changed.
-    pub fn push<const M: usize, const C: usize, const F: usize>(
+    pub fn push<const M: usize, const C: usize, const F: usize, const R: usize>(
         &mut self,
         rec: &UsageRecord,
-        work: &mut EstimatorWork<N, M, C, F>,
+        work: &mut EstimatorWork<N, M, C, F, R>,
     ) -> Result<Event, EstimatorError> {
         let c = match classify(&self.table, rec, &self.params.classify) {
             Ok(c) => c,
@@ -956,9 +967,9 @@ impl<'t, const N: usize> Estimator<'t, N> {
     /// nothing changed.
     ///
     /// [`push`]: Estimator::push
-    pub fn flush<const M: usize, const C: usize, const F: usize>(
+    pub fn flush<const M: usize, const C: usize, const F: usize, const R: usize>(
         &mut self,
-        work: &mut EstimatorWork<N, M, C, F>,
+        work: &mut EstimatorWork<N, M, C, F, R>,
     ) -> Result<Option<StepReport>, EstimatorError> {
         let mut pending = self.pending;
         let sum: f64 = pending.iter().sum();
@@ -1070,9 +1081,9 @@ impl<'t, const N: usize> Estimator<'t, N> {
 
     /// EN 15302 equivalent conicity at 3 mm of the current profile (both wheels) on the table's
     /// rail 0, Δr on [`DR_GRID`], default contact detection (as `wearcore-cli run` reports it).
-    pub fn conicity<const M: usize, const C: usize, const F: usize>(
+    pub fn conicity<const M: usize, const C: usize, const F: usize, const R: usize>(
         &self,
-        work: &mut EstimatorWork<N, M, C, F>,
+        work: &mut EstimatorWork<N, M, C, F, R>,
     ) -> Result<f64, EstimatorError> {
         if self.table.rails() == 0 {
             return Err(EstimatorError::TooManyRails { rails: 0 });
@@ -1194,13 +1205,13 @@ impl<'t, const N: usize> Estimator<'t, N> {
     /// bit for bit, but the state is decoded straight into `work`'s buffers (the profile points)
     /// instead of a decoded copy and a by-value estimator on the stack. On error `self` is
     /// unchanged.
-    pub fn restore_into<const M: usize, const C: usize, const F: usize>(
+    pub fn restore_into<const M: usize, const C: usize, const F: usize, const R: usize>(
         &mut self,
         table: &'t [u8],
         a: &[u8],
         b: &[u8],
         params: EstimatorParams,
-        work: &mut EstimatorWork<N, M, C, F>,
+        work: &mut EstimatorWork<N, M, C, F, R>,
     ) -> Result<u32, EstimatorError> {
         let bytes = table;
         let table = parse_table(bytes)?;

@@ -49,6 +49,10 @@
 
 pub mod patch;
 
+mod grid;
+
+pub use grid::{WearGrid, MAX_SEGMENTS};
+
 use crate::math;
 use crate::normal::hertz::Material;
 use crate::tangential::fastsim::{Fastsim, FastsimError, FastsimInput, FastsimStrips};
@@ -493,13 +497,11 @@ pub struct ContactOnProfile {
     pub lateral: PatchLateral,
 }
 
-/// Circumferentially averaged wear depth on a uniform lateral grid of the wheel profile.
-///
-/// Bin `k` covers `[y0 + k·dy, y0 + (k+1)·dy)` of the profile's lateral coordinate.
+/// Circumferentially averaged wear depth on a lateral grid of the wheel profile: uniform
+/// (bin `k` covers `[y0 + k·dy, y0 + (k+1)·dy)`) or piecewise uniform ([`WearGrid`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WearDistribution<const M: usize> {
-    y0: f64,
-    dy: f64,
+    grid: WearGrid,
     depth: [f64; M],
     volume: [f64; M],
     volume_outside: f64,
@@ -511,8 +513,7 @@ impl<const M: usize> WearDistribution<M> {
     /// it its grid with [`Self::init`] before use.
     pub const fn empty() -> Self {
         WearDistribution {
-            y0: 0.0,
-            dy: 0.0,
+            grid: WearGrid::EMPTY,
             depth: [0.0; M],
             volume: [0.0; M],
             volume_outside: 0.0,
@@ -522,28 +523,25 @@ impl<const M: usize> WearDistribution<M> {
 
     /// In place: empty and on the grid `y0 + k·dy` (as [`Self::new`], without a temporary).
     pub fn init(&mut self, y0: f64, dy: f64) -> Result<(), WearError> {
-        if M == 0 || !(y0.is_finite() && dy.is_finite() && dy > 0.0) {
+        let g = WearGrid::uniform(y0, dy, M).ok_or(WearError::InvalidGrid)?;
+        self.init_grid(&g)
+    }
+
+    /// In place: empty and on `grid`, which must have `M` bins.
+    pub fn init_grid(&mut self, grid: &WearGrid) -> Result<(), WearError> {
+        if M == 0 || grid.bins() != M {
             return Err(WearError::InvalidGrid);
         }
-        self.y0 = y0;
-        self.dy = dy;
+        self.grid = *grid;
         self.clear();
         Ok(())
     }
 
     /// Empty distribution on the grid `y0 + k·dy`, `k = 0..M`.
     pub fn new(y0: f64, dy: f64) -> Result<Self, WearError> {
-        if M == 0 || !(y0.is_finite() && dy.is_finite() && dy > 0.0) {
-            return Err(WearError::InvalidGrid);
-        }
-        Ok(WearDistribution {
-            y0,
-            dy,
-            depth: [0.0; M],
-            volume: [0.0; M],
-            volume_outside: 0.0,
-            distance: 0.0,
-        })
+        let mut d = Self::empty();
+        d.init(y0, dy)?;
+        Ok(d)
     }
 
     /// Reset to zero wear (grid kept).
@@ -583,7 +581,14 @@ impl<const M: usize> WearDistribution<M> {
             PatchLateral::TowardField => 1.0,
             PatchLateral::TowardFlange => -1.0,
         };
-        let depth_factor = cg / (2.0 * math::PI * rolling_radius * self.dy);
+        // Depth per volume of a bin, per segment of the grid (one on a uniform grid).
+        let mut depth_factor = [0.0; MAX_SEGMENTS];
+        for (j, f) in depth_factor.iter_mut().enumerate() {
+            let w = self.grid.segment_width(j);
+            if w > 0.0 {
+                *f = cg / (2.0 * math::PI * rolling_radius * w);
+            }
+        }
         let half = 0.5 * strips.width * cg;
         let len = 2.0 * half;
         for (&yp, &d) in strips.y.iter().zip(strips.depth_per_passage.iter()) {
@@ -595,27 +600,31 @@ impl<const M: usize> WearDistribution<M> {
             let (lo, hi) = (yc - half, yc + half);
             if len <= 0.0 || len.is_nan() {
                 // degenerate strip width: everything into the bin containing yc
-                self.deposit_point(yc, v, depth_factor);
+                self.deposit_point(yc, v, &depth_factor);
                 continue;
             }
             let mut placed = 0.0;
-            let u_lo = (lo - self.y0) / self.dy;
-            let u_hi = (hi - self.y0) / self.dy;
+            let u_lo = self.grid.locate(lo);
+            let u_hi = self.grid.locate(hi);
             let k_lo = math::floor(u_lo).max(0.0);
             let k_hi = math::floor(u_hi).min(M as f64 - 1.0);
             if k_lo <= k_hi {
                 let (k0, k1) = (k_lo as usize, k_hi as usize);
                 for k in k0..=k1 {
-                    let b_lo = self.y0 + k as f64 * self.dy;
-                    let b_hi = b_lo + self.dy;
+                    let b_lo = self.grid.lower_edge(k);
+                    let b_hi = b_lo + self.grid.width(k);
                     let ov = hi.min(b_hi) - lo.max(b_lo);
                     if ov > 0.0 {
                         let dv = v * (ov / len);
+                        let df = depth_factor
+                            .get(self.grid.segment(k))
+                            .copied()
+                            .unwrap_or(0.0);
                         if let (Some(vb), Some(db)) =
                             (self.volume.get_mut(k), self.depth.get_mut(k))
                         {
                             *vb += dv;
-                            *db += dv * depth_factor;
+                            *db += dv * df;
                             placed += dv;
                         }
                     }
@@ -627,13 +636,17 @@ impl<const M: usize> WearDistribution<M> {
         Ok(())
     }
 
-    fn deposit_point(&mut self, y: f64, v: f64, depth_factor: f64) {
-        let u = math::floor((y - self.y0) / self.dy);
+    fn deposit_point(&mut self, y: f64, v: f64, depth_factor: &[f64; MAX_SEGMENTS]) {
+        let u = math::floor(self.grid.locate(y));
         if u >= 0.0 && u < M as f64 {
             let k = u as usize;
+            let df = depth_factor
+                .get(self.grid.segment(k))
+                .copied()
+                .unwrap_or(0.0);
             if let (Some(vb), Some(db)) = (self.volume.get_mut(k), self.depth.get_mut(k)) {
                 *vb += v;
-                *db += v * depth_factor;
+                *db += v * df;
                 return;
             }
         }
@@ -662,11 +675,15 @@ impl<const M: usize> WearDistribution<M> {
     }
     /// Lateral centre of bin `k` \[m\].
     pub fn bin_centre(&self, k: usize) -> f64 {
-        self.y0 + (k as f64 + 0.5) * self.dy
+        self.grid.centre(k)
     }
-    /// Bin width \[m\].
+    /// Width of the first bin \[m\] (of every bin on a uniform grid; [`Self::grid`]).
     pub fn bin_width(&self) -> f64 {
-        self.dy
+        self.grid.width(0)
+    }
+    /// The grid of the bins.
+    pub fn grid(&self) -> &WearGrid {
+        &self.grid
     }
 }
 

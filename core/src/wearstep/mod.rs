@@ -116,7 +116,9 @@ use crate::profile::Profile;
 use crate::table::records::{CurveSamples, WheelRecord};
 use crate::tangential::fastsim::{Bound, FastsimStrips};
 use crate::wear::patch::{self, NormalProblem, PatchError, PatchInput, PatchWork, TangentialLoad};
-use crate::wear::{ContactOnProfile, Lubrication, PatchLateral, WearDistribution, WearModel};
+use crate::wear::{
+    ContactOnProfile, Lubrication, PatchLateral, WearDistribution, WearGrid, WearModel,
+};
 use tracking::{track, Tracked};
 use update::{updated_profile, Scratch};
 
@@ -184,8 +186,7 @@ pub struct WearWork<
     rate: [[f64; M]; P],
     /// Worn volume rate per profile, same weighting [m³/m · Σω].
     volume_rate: [f64; P],
-    y0: f64,
-    dy: f64,
+    grid: WearGrid,
     weight_sum: f64,
     volume_in: f64,
     volume_outside: f64,
@@ -208,8 +209,7 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
             side: [WearDistribution::empty(), WearDistribution::empty()],
             rate: [[0.0; M]; P],
             volume_rate: [0.0; P],
-            y0: 0.0,
-            dy: 0.0,
+            grid: WearGrid::EMPTY,
             weight_sum: 0.0,
             volume_in: 0.0,
             volume_outside: 0.0,
@@ -226,11 +226,18 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
     /// [`Self::new`], without a temporary). Needs `4 ≤ M ≤ N` (the smoothing scratch is
     /// shared) and `P ≥ 1`.
     pub fn init(&mut self, y0: f64, dy: f64) -> Result<(), WearStepError> {
-        if M < 4 || M > N || P == 0 {
+        let grid = WearGrid::uniform(y0, dy, M).ok_or(WearStepError::InvalidGrid)?;
+        self.init_grid(&grid)
+    }
+
+    /// In place: the wear grid `grid` (uniform or piecewise uniform, [`WearGrid`]; `M` bins),
+    /// everything accumulated forgotten. Needs `4 ≤ M ≤ N` and `P ≥ 1`.
+    pub fn init_grid(&mut self, grid: &WearGrid) -> Result<(), WearStepError> {
+        if M < 4 || M > N || P == 0 || grid.bins() != M {
             return Err(WearStepError::InvalidGrid);
         }
         for d in self.side.iter_mut() {
-            d.init(y0, dy).map_err(|_| WearStepError::InvalidGrid)?;
+            d.init_grid(grid).map_err(|_| WearStepError::InvalidGrid)?;
         }
         self.phase
             .solve()
@@ -239,8 +246,9 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
             .tangential
             .init()
             .map_err(|_| WearStepError::InvalidGrid)?;
-        self.y0 = y0;
-        self.dy = dy;
+        // (the phase is the accumulation's now: the apply's bin centres are rebuilt from this
+        // grid when it next starts)
+        self.grid = *grid;
         self.clear();
         Ok(())
     }
@@ -261,7 +269,7 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
         &mut self,
     ) -> Option<(&mut [f64; N], &mut [f64; N], &mut Profile<N>)> {
         self.phase
-            .update(self.y0, self.dy)
+            .update(&self.grid)
             .map(|u| (&mut u.py, &mut u.pz, &mut u.prof))
     }
 
@@ -293,14 +301,20 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
         self.applied = false;
     }
 
-    /// Origin and bin width of the wear grid: bin `k` covers `[y0 + k dy, y0 + (k+1) dy)`.
+    /// Origin and (first) bin width of the wear grid: on a uniform grid bin `k` covers
+    /// `[y0 + k dy, y0 + (k+1) dy)` ([`Self::wear_grid`] for a graded one).
     pub fn grid(&self) -> (f64, f64) {
-        (self.y0, self.dy)
+        (self.grid.start(), self.grid.width(0))
+    }
+
+    /// The wear grid.
+    pub fn wear_grid(&self) -> &WearGrid {
+        &self.grid
     }
 
     /// Centre of bin `k` \[m\].
     pub fn bin_centre(&self, k: usize) -> f64 {
-        self.y0 + (k as f64 + 0.5) * self.dy
+        self.grid.centre(k)
     }
 
     /// Sum of the weights accumulated so far.
@@ -354,14 +368,14 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
         params: &WearStepParams,
     ) -> Result<Profile<N>, WearStepError> {
         params.validate()?;
-        let grid = (self.y0, self.dy);
+        let grid = self.grid;
         let u = self
             .phase
-            .update(self.y0, self.dy)
+            .update(&self.grid)
             .ok_or(WearStepError::InvalidGrid)?;
         let mut scratch = u.scratch();
         let top = depth.iter().fold(0.0f64, |a, b| a.max(*b));
-        updated_profile(index, profile, depth, grid, params, top, &mut scratch)?;
+        updated_profile(index, profile, depth, &grid, params, top, &mut scratch)?;
         Ok(u.prof.clone())
     }
 }
@@ -461,14 +475,14 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
         }
     }
 
-    /// The apply's scratch (switching to it if needed, with the bin centres of the grid
-    /// `y0 + (k + ½) dy`; `None` never happens).
-    fn update(&mut self, y0: f64, dy: f64) -> Option<&mut UpdateScratch<N, M, P>> {
+    /// The apply's scratch (switching to it if needed, with the bin centres of `grid`,
+    /// `y0 + (k + ½) dy` on a uniform one; `None` never happens).
+    fn update(&mut self, grid: &WearGrid) -> Option<&mut UpdateScratch<N, M, P>> {
         if !matches!(self, Phase::Update(_)) {
             *self = Phase::Update(UpdateScratch::new());
             if let Phase::Update(u) = self {
                 for (k, v) in u.x.iter_mut().enumerate() {
-                    *v = y0 + (k as f64 + 0.5) * dy;
+                    *v = grid.centre(k);
                 }
             }
         }
@@ -518,6 +532,7 @@ pub fn accumulate_curve<
     const P: usize,
     const C: usize,
     const F: usize,
+    const R: usize,
     S: CurveSamples,
 >(
     profiles: &[Profile<N>],
@@ -525,7 +540,7 @@ pub fn accumulate_curve<
     curve_index: usize,
     curve: &S,
     weight: f64,
-    rig: &Rig<'_, N>,
+    rig: &Rig<'_, R>,
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,
 ) -> Result<(), WearStepError> {
@@ -553,6 +568,7 @@ pub fn accumulate_curve_observed<
     const P: usize,
     const C: usize,
     const F: usize,
+    const R: usize,
     S: CurveSamples,
     K: PatchSink,
 >(
@@ -561,7 +577,7 @@ pub fn accumulate_curve_observed<
     curve_index: usize,
     curve: &S,
     weight: f64,
-    rig: &Rig<'_, N>,
+    rig: &Rig<'_, R>,
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,
     sink: &mut K,
@@ -603,6 +619,7 @@ pub fn accumulate_curve_on_rails<
     const P: usize,
     const C: usize,
     const F: usize,
+    const R: usize,
     S: CurveSamples,
     K: PatchSink,
 >(
@@ -611,8 +628,8 @@ pub fn accumulate_curve_on_rails<
     curve_index: usize,
     curve: &S,
     weight: f64,
-    rails: [&MountedRail<N>; 2],
-    rig: &Rig<'_, N>,
+    rails: [&MountedRail<R>; 2],
+    rig: &Rig<'_, R>,
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,
     sink: &mut K,
@@ -948,7 +965,7 @@ fn step_inner<const N: usize, const M: usize, const P: usize, const C: usize, co
     let lambda = spline::lambda_for_wavelength(params.wear_smoothing);
     let u = work
         .phase
-        .update(work.y0, work.dy)
+        .update(&work.grid)
         .ok_or(WearStepError::InvalidGrid)?;
     // Smoothed per-metre rates into `step`.
     let mut r_max = 0.0f64;
@@ -995,10 +1012,10 @@ fn step_inner<const N: usize, const M: usize, const P: usize, const C: usize, co
         for (k, v) in st.iter_mut().enumerate() {
             *v *= distance;
             max_depth = max_depth.max(*v);
-            let y = work.y0 + (k as f64 + 0.5) * work.dy;
+            let y = work.grid.centre(k);
             if *v > 0.0 {
                 if let Some(sl) = prof.slope(y) {
-                    a += *v * work.dy * math::sqrt(1.0 + sl * sl);
+                    a += *v * work.grid.width(k) * math::sqrt(1.0 + sl * sl);
                 }
             }
         }
@@ -1008,7 +1025,7 @@ fn step_inner<const N: usize, const M: usize, const P: usize, const C: usize, co
     // update is built in place in the workspace and copied into the caller's profile.
     for commit in [false, true] {
         for p in 0..np {
-            let grid = (work.y0, work.dy);
+            let grid = work.grid;
             let UpdateScratch {
                 step,
                 smooth,
@@ -1036,7 +1053,7 @@ fn step_inner<const N: usize, const M: usize, const P: usize, const C: usize, co
                 prof: updated,
                 smooth,
             };
-            updated_profile(p, prof, depth, grid, params, max_depth, &mut scratch)?;
+            updated_profile(p, prof, depth, &grid, params, max_depth, &mut scratch)?;
             if commit {
                 prof.copy_from(updated);
             }
@@ -1071,12 +1088,13 @@ pub fn wear_step<
     const P: usize,
     const C: usize,
     const F: usize,
+    const R: usize,
     S: CurveSamples,
 >(
     profiles: &mut [Profile<N>],
     wheel_profile: &[usize],
     curves: &[S],
-    rig: &Rig<'_, N>,
+    rig: &Rig<'_, R>,
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,
 ) -> Result<StepReport, WearStepError> {
@@ -1093,13 +1111,14 @@ pub fn wear_step_observed<
     const P: usize,
     const C: usize,
     const F: usize,
+    const R: usize,
     S: CurveSamples,
     K: PatchSink,
 >(
     profiles: &mut [Profile<N>],
     wheel_profile: &[usize],
     curves: &[S],
-    rig: &Rig<'_, N>,
+    rig: &Rig<'_, R>,
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,
     sink: &mut K,
@@ -1120,13 +1139,14 @@ pub fn wear_step_weighted<
     const P: usize,
     const C: usize,
     const F: usize,
+    const R: usize,
     S: CurveSamples,
 >(
     profiles: &mut [Profile<N>],
     wheel_profile: &[usize],
     curves: &[S],
     weights: &[f64],
-    rig: &Rig<'_, N>,
+    rig: &Rig<'_, R>,
     params: &WearStepParams,
     work: &mut WearWork<N, M, P, C, F>,
 ) -> Result<StepReport, WearStepError> {

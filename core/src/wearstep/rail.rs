@@ -515,7 +515,8 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
                 .fill_from_slices(rail.kind(), py, pz)
                 .map_err(bad)?;
         }
-        let grid = (self.y0, self.dy);
+        let grid = crate::wear::WearGrid::uniform(self.y0, self.dy, M)
+            .ok_or(WearStepError::InvalidGrid)?;
         // The area the update removes is `∫ d ds` on the knots (linear interpolation of the
         // bins, chords); the wear's is `Σ d_k dy √(1 + z'(y_k)²)` on the bins. Where the slope
         // changes by 10 within a bin (a new R13 gauge corner running into the 1:20 face) the two
@@ -532,7 +533,7 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
         let mut knots = 0.0;
         let mut last: Option<(f64, f64, f64)> = None;
         for (&y, &z) in rail.y().iter().zip(rail.z().iter()) {
-            let d = depth_at(depth, grid, y);
+            let d = depth_at(depth, &grid, y);
             if let Some((y0, z0, d0)) = last {
                 let (a, b) = (y - y0, z - z0);
                 knots += 0.5 * (d + d0) * math::sqrt(a * a + b * b);
@@ -560,7 +561,7 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
             index,
             &self.flipped,
             &self.scaled,
-            grid,
+            &grid,
             params,
             top,
             &mut scratch,

@@ -481,12 +481,12 @@ fn a_barely_worn_profile_of_a_step_is_not_smoothed() {
         let old = (*s.wheel).clone();
         let wear = 1e-9;
         let depth = Box::new([wear; M]);
-        let grid = (w.y0, w.dy);
+        let grid = w.grid;
         let deviation = |w: &mut Box<Work>, top: f64| {
-            let (y0, dy) = (w.y0, w.dy);
-            let u = w.phase.update(y0, dy).unwrap();
+            let g = w.grid;
+            let u = w.phase.update(&g).unwrap();
             let mut sc = u.scratch();
-            updated_profile(0, &old, &depth, grid, &params, top, &mut sc).unwrap();
+            updated_profile(0, &old, &depth, &grid, &params, top, &mut sc).unwrap();
             let new = &u.prof;
             let mut worst = 0.0f64;
             for (&y, &z) in new.y().iter().zip(new.z()) {

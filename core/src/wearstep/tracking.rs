@@ -67,8 +67,8 @@ pub(crate) enum Tracked {
 // straight into `at` (one candidate on the stack).
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn track<const N: usize, const C: usize, const F: usize>(
-    geo: &ContactGeometry<'_, N>,
+pub(crate) fn track<const N: usize, const R: usize, const C: usize, const F: usize>(
+    geo: &ContactGeometry<'_, N, R>,
     eta: f64,
     loads: [f64; 2],
     roll: f64,
@@ -221,9 +221,9 @@ impl Crossing {
     /// Contact at `y`; if it has crossed, it goes into `at`. Not inlined: the one candidate
     /// contact lives in this frame only while a trial runs (the onboard stack budget).
     #[inline(never)]
-    fn trial<const N: usize, const C: usize, const F: usize>(
+    fn trial<const N: usize, const R: usize, const C: usize, const F: usize>(
         &self,
-        geo: &ContactGeometry<'_, N>,
+        geo: &ContactGeometry<'_, N, R>,
         y: f64,
         loads: [f64; 2],
         roll: f64,

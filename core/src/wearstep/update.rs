@@ -8,6 +8,7 @@ use super::{WearStepError, WearStepParams};
 use crate::math;
 use crate::profile::spline::{self, SmoothingWork};
 use crate::profile::{Profile, ProfileError};
+use crate::wear::WearGrid;
 
 /// The `N`-point buffers of [`super::WearWork`] that the profile update builds in.
 pub(crate) struct Scratch<'w, const N: usize> {
@@ -19,20 +20,10 @@ pub(crate) struct Scratch<'w, const N: usize> {
     pub(crate) smooth: &'w mut SmoothingWork<N>,
 }
 
-/// Linear interpolation of a bin-centred distribution at `y` (0 outside the grid).
-pub(crate) fn depth_at<const M: usize>(depth: &[f64; M], grid: (f64, f64), y: f64) -> f64 {
-    let (y0, dy) = grid;
-    let u = (y - y0) / dy - 0.5;
-    if !(u >= -0.5 && u <= M as f64 - 0.5) {
-        return 0.0;
-    }
-    let u = math::clamp(u, 0.0, (M - 1) as f64);
-    let k = math::floor(u);
-    let t = u - k;
-    let k = k as usize;
-    let a = depth.get(k).copied().unwrap_or(0.0);
-    let b = depth.get(k + 1).copied().unwrap_or(a);
-    a + t * (b - a)
+/// Linear interpolation of a bin-centred distribution at `y` (0 outside the grid;
+/// [`WearGrid::interpolate`]).
+pub(crate) fn depth_at<const M: usize>(depth: &[f64; M], grid: &WearGrid, y: f64) -> f64 {
+    grid.interpolate(depth, y)
 }
 
 /// Floor below which a smoothed depth is a tail of the smoothing splines, not wear: 1e-9 of
@@ -67,7 +58,7 @@ pub(crate) fn updated_profile<const N: usize, const M: usize>(
     index: usize,
     profile: &Profile<N>,
     depth: &[f64; M],
-    grid: (f64, f64),
+    grid: &WearGrid,
     params: &WearStepParams,
     top: f64,
     s: &mut Scratch<'_, N>,
