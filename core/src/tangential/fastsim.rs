@@ -322,6 +322,7 @@ fn grid_tables<const NX: usize, const NY: usize>(
         .enumerate()
     {
         let si = 1.0 - (i as f64 + 0.5) * cell;
+        // 1 on every row but the first: `FastsimStrips` relies on it (`march_strip`).
         let stp = if i == 0 { 0.5 } else { 1.0 };
         *s = si;
         *st = stp;
@@ -732,6 +733,69 @@ pub struct SlipElement {
     pub slip_velocity: f64,
 }
 
+/// Constants of one solve of [`FastsimStrips::solve_elements`] used by every row.
+struct Row {
+    eta: f64,
+    phi: f64,
+    eta_l2: f64,
+    phi_l3: f64,
+    p_scale: f64,
+    speed: f64,
+}
+
+/// Constants of one strip of [`FastsimStrips::solve_elements`]: its bit in the row masks,
+/// `Δx_j`, `(ξ/L1 − φ y_j/L3) Δx_j`, the bound factor and `φ/L3 · a h_j`.
+struct StripAt {
+    bit: u64,
+    dx: f64,
+    rx: f64,
+    gf: f64,
+    c3: f64,
+}
+
+/// March the tangential stresses of one strip from the leading edge (the stress recurrence of
+/// [`FastsimStrips::solve_elements`], the state in registers), marking its slipping elements
+/// in `slips[i]`. The step is half a cell on the first row only (`grid_tables`); elsewhere it
+/// is 1 and `stp · x` is `x` exactly, so the other rows skip those two products.
+#[inline(always)]
+fn march_strip<const NX: usize>(
+    c: &Row,
+    st: StripAt,
+    (smid, step, q): (&[f64; NX], &[f64; NX], &[f64; NX]),
+    slips: &mut [u64; NX],
+) {
+    let stress = |cx: f64, cy: f64, ds: f64, rxs: f64, smid: f64, qi: f64| {
+        let txn = cx - rxs;
+        let tyn = cy - (c.eta_l2 + st.c3 * smid) * ds;
+        let g = st.gf * qi;
+        let r2 = txn * txn + tyn * tyn;
+        if r2 > g * g {
+            let f = g / math::sqrt(r2);
+            (txn * f, tyn * f, true)
+        } else {
+            (txn, tyn, false)
+        }
+    };
+    let rows = smid
+        .iter()
+        .zip(step.iter())
+        .zip(q.iter().zip(slips.iter_mut()));
+    let (mut cx, mut cy) = (0.0f64, 0.0f64);
+    for (i, ((&sm, &stp), (&qi, m))) in rows.enumerate() {
+        // Row 0: the half step (`stp · Δx_j`, `rx · stp`); rows ≥ 1 have `stp = 1`.
+        let (tx, ty, slip) = if i == 0 {
+            stress(cx, cy, stp * st.dx, st.rx * stp, sm, qi)
+        } else {
+            stress(cx, cy, st.dx, st.rx, sm, qi)
+        };
+        if slip {
+            *m |= st.bit;
+        }
+        cx = tx;
+        cy = ty;
+    }
+}
+
 /// Streaming FASTSIM for wear: the same marching as [`Fastsim::solve`] (bit for bit: the same
 /// operations in the same order), but no `NX × NY` field is stored. Every slipping element
 /// hands its pressure and slip velocity to a caller's kernel as soon as it is marched, and only
@@ -751,13 +815,11 @@ pub struct FastsimStrips<const NX: usize, const NY: usize> {
     q_par: [f64; NX],
     int_ell: f64,
     int_par: f64,
-    rx: [f64; NY],
-    gf: [f64; NY],
     half: [f64; NY],
     dx: [f64; NY],
     wx: [f64; NY],
-    cx: [f64; NY],
-    cy: [f64; NY],
+    /// Slipping elements of the current block of ≤ 64 strips: bit `j − j0` of row `i`.
+    slips: [u64; NX],
     /// Σ_i k p_i |w_i| per strip of the last solve.
     acc: [f64; NY],
     b: f64,
@@ -785,13 +847,10 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
             q_par: [0.0; NX],
             int_ell: 0.0,
             int_par: 0.0,
-            rx: [0.0; NY],
-            gf: [0.0; NY],
             half: [0.0; NY],
             dx: [0.0; NY],
             wx: [0.0; NY],
-            cx: [0.0; NY],
-            cy: [0.0; NY],
+            slips: [0; NX],
             acc: [0.0; NY],
             b: 0.0,
             ready: false,
@@ -847,6 +906,9 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
     /// length besides `p` and `V|w|`: an observer can place the element's wear, e.g. the wear
     /// diagnostics of the host). The sums are those of [`Self::solve`], bit for bit: the kernel
     /// only returns `k`, the marching and the sums are the same operations in the same order.
+    /// The kernel is called row by row from the leading edge, strips ascending within a row
+    /// (for `NY > 64`: so per block of 64 strips, block after block); every strip's elements
+    /// come in marching order.
     pub fn solve_elements(
         &mut self,
         input: &FastsimInput,
@@ -886,79 +948,93 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
             Bound::Parabolic => n / (a * b * self.int_par),
         };
         let p_scale = n / (a * b * self.int_ell);
-        for (j, (&yn, &h)) in self.ys.iter().zip(self.hs.iter()).enumerate() {
-            let y = b * yn;
-            let dx = a * h * cell;
-            let gfac = mu
-                * bound_scale
-                * match bound {
-                    Bound::Elliptic => h,
-                    Bound::Parabolic => h * h,
-                };
-            if let (Some(rx), Some(gf), Some(hf), Some(d), Some(wx)) = (
-                self.rx.get_mut(j),
-                self.gf.get_mut(j),
-                self.half.get_mut(j),
-                self.dx.get_mut(j),
-                self.wx.get_mut(j),
-            ) {
-                *rx = (xi / l1 - phi * y / l3) * dx;
-                *gf = gfac;
-                *hf = a * h;
-                *d = dx;
-                *wx = xi - phi * y;
-            }
-        }
-        self.cx = [0.0; NY];
-        self.cy = [0.0; NY];
-        let q = match bound {
-            Bound::Elliptic => &self.q_ell,
-            Bound::Parabolic => &self.q_par,
+        let c = Row {
+            eta,
+            phi,
+            eta_l2: eta / l2,
+            phi_l3: phi / l3,
+            p_scale,
+            speed,
         };
-        let eta_l2 = eta / l2;
-        let phi_l3 = phi / l3;
-        for i in 0..NX {
-            let (Some(&si), Some(&smid), Some(&stp), Some(&qi), Some(&qe)) = (
-                self.ss.get(i),
-                self.smid.get(i),
-                self.step.get(i),
-                q.get(i),
-                self.q_ell.get(i),
-            ) else {
-                break;
-            };
-            // `j < NY` on `[_; NY]` arrays: bounds proven by the loop range.
-            for j in 0..NY {
-                let half = self.half[j];
-                let ds = stp * self.dx[j];
-                let txn = self.cx[j] - self.rx[j] * stp;
-                let tyn = self.cy[j] - (eta_l2 + phi_l3 * half * smid) * ds;
-                let g = self.gf[j] * qi;
-                let r2 = txn * txn + tyn * tyn;
-                let (tx, ty) = if r2 > g * g {
-                    let f = g / math::sqrt(r2);
-                    let wx = self.wx[j];
-                    let wy = eta + phi * half * si;
+        // Strips are independent recurrences (module docs): the stresses are marched strip by
+        // strip with the strip's state in registers, the slipping elements marked per row;
+        // then the wear kernel runs over the marked elements row by row, strips ascending —
+        // the order of a row-by-row march. Blocks of 64 strips (one bit mask per row).
+        let mut j0 = 0usize;
+        while j0 < NY {
+            let j1 = NY.min(j0 + 64);
+            self.slips = [0; NX];
+            for j in j0..j1 {
+                let (Some(&yn), Some(&h)) = (self.ys.get(j), self.hs.get(j)) else {
+                    break;
+                };
+                let y = b * yn;
+                let dx = a * h * cell;
+                let gf = mu
+                    * bound_scale
+                    * match bound {
+                        Bound::Elliptic => h,
+                        Bound::Parabolic => h * h,
+                    };
+                let rx = (xi / l1 - phi * y / l3) * dx;
+                let half = a * h;
+                if let (Some(hf), Some(d), Some(wx)) =
+                    (self.half.get_mut(j), self.dx.get_mut(j), self.wx.get_mut(j))
+                {
+                    *hf = half;
+                    *d = dx;
+                    *wx = xi - phi * y;
+                }
+                let q = match bound {
+                    Bound::Elliptic => &self.q_ell,
+                    Bound::Parabolic => &self.q_par,
+                };
+                march_strip(
+                    &c,
+                    StripAt {
+                        bit: 1u64 << (j - j0),
+                        dx,
+                        rx,
+                        gf,
+                        // `φ/L3 · a h_j · s̄_i` is `(φ/L3 · a h_j) · s̄_i`
+                        c3: c.phi_l3 * half,
+                    },
+                    (&self.smid, &self.step, q),
+                    &mut self.slips,
+                );
+            }
+            for (&m, (&si, &qe)) in self.slips.iter().zip(self.ss.iter().zip(self.q_ell.iter())) {
+                let mut mask = m;
+                while mask != 0 {
+                    let j = j0 + mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    let (Some(&half), Some(&wx), Some(&h), Some(&dx)) = (
+                        self.half.get(j),
+                        self.wx.get(j),
+                        self.hs.get(j),
+                        self.dx.get(j),
+                    ) else {
+                        break;
+                    };
+                    let wy = c.eta + c.phi * half * si;
                     let w2 = wx * wx + wy * wy;
                     if w2 > 0.0 {
                         let w = math::sqrt(w2);
-                        let p = p_scale * self.hs[j] * qe;
+                        let p = c.p_scale * h * qe;
                         let kk = k(&SlipElement {
                             strip: j,
-                            dx: self.dx[j],
+                            dx,
                             pressure: p,
                             slip: w,
-                            slip_velocity: speed * w,
+                            slip_velocity: c.speed * w,
                         });
-                        self.acc[j] += kk * p * w;
+                        if let Some(a) = self.acc.get_mut(j) {
+                            *a += kk * p * w;
+                        }
                     }
-                    (txn * f, tyn * f)
-                } else {
-                    (txn, tyn)
-                };
-                self.cx[j] = tx;
-                self.cy[j] = ty;
+                }
             }
+            j0 = j1;
         }
         self.solved = true;
         Ok(())

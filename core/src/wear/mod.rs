@@ -133,7 +133,8 @@ pub struct ElementWear {
 /// the no-op observer.
 pub trait ElementSink {
     /// One slipping element with `|w| > 0` (adhesion elements and zero slip do not wear and are
-    /// not reported), in marching order.
+    /// not reported), in the order of [`FastsimStrips::solve_elements`] (row by row from the
+    /// leading edge, strips ascending).
     fn element(&mut self, element: &ElementWear);
 }
 
@@ -433,15 +434,33 @@ pub fn streamed_patch_wear_observed<const NX: usize, const NY: usize, E: Element
     let h = model.hardness;
     let map = &model.map;
     let dy_cell = 2.0 * input.b / NY as f64;
+    // `WearMap::region` / `coefficient` with the pressure border `ratio · H` formed once (the
+    // same product, so the same comparisons), and `k` picked by the region.
+    let seizure = map.pressure_ratio * h;
     fastsim
         .solve_elements(input, material, |e| {
-            let k = map.coefficient(e.pressure, e.slip_velocity, h);
+            let region = if e.pressure > seizure {
+                WearRegion::Seizure
+            } else if e.slip_velocity < map.v_low {
+                WearRegion::Mild
+            } else if e.slip_velocity <= map.v_high {
+                WearRegion::Severe
+            } else {
+                WearRegion::MildOxidative
+            };
+            let [k1, k2, k3, k4] = map.k;
+            let k = match region {
+                WearRegion::Seizure => k1,
+                WearRegion::Mild => k2,
+                WearRegion::Severe => k3,
+                WearRegion::MildOxidative => k4,
+            };
             sink.element(&ElementWear {
                 strip: e.strip,
                 pressure: e.pressure,
                 slip_velocity: e.slip_velocity,
                 area: e.dx * dy_cell,
-                region: map.region(e.pressure, e.slip_velocity, h),
+                region,
                 volume_rate: k * e.pressure * e.slip * e.dx / h * dy_cell,
             });
             k

@@ -242,13 +242,32 @@ pub(super) struct StepSink {
     acc: Vec<Vec<Acc>>,
     /// Grid of the wear distributions: bin centres \[m\].
     centres: Vec<f64>,
-    /// The patch being solved: curve, wheel, Δs, zone.
+    /// The patch being solved: curve, wheel, Δs, zone, force.
     current: Option<(usize, usize, f64, usize, f64)>,
+    /// What the elements of the patch being solved add to, moved out of its [`Acc`] by
+    /// `begin_patch` and put back by `end_patch` (no per-element look-up of the accumulator).
+    hot: Option<Hot>,
     /// The last (curve, wheel, sample) counted as loaded / as flange.
     last_loaded: Option<(usize, usize, usize)>,
     last_flange: Option<(usize, usize, usize)>,
-    /// Element wear of the current patch [m³/m] (for its wear-weighted `p0`).
-    patch_volume: f64,
+}
+
+/// The element sums of the patch being solved: the region volumes and the two `v_s`
+/// histograms of its [`Acc`] (moved, not copied: the same sums in the same order as adding to
+/// the [`Acc`] itself), and the patch's Δs.
+struct Hot {
+    curve: usize,
+    wheel: usize,
+    ds: f64,
+    region: [f64; 4],
+    /// `[load, wear]` bins of `v_s` (the [`Acc`]'s `vs[0].w`, `vs[1].w`) and their width.
+    load: Vec<f64>,
+    wear: Vec<f64>,
+    width: f64,
+    /// The last bin of both (`Hist::bin`), also as a float.
+    last: usize,
+    last_f: f64,
+    vs_max: f64,
 }
 
 impl StepSink {
@@ -265,27 +284,64 @@ impl StepSink {
 }
 
 impl ElementSink for StepSink {
+    /// The hot path of the diagnostics (every slipping element of every patch): the sums of
+    /// `Acc` (`region`, `Hist::add` on both `v_s` histograms, which have the same bins, so the
+    /// bin is found once) on the patch's [`Hot`] copy, in the same order.
+    #[inline]
     fn element(&mut self, e: &ElementWear) {
-        let Some((c, w, ds, _, _)) = self.current else {
+        let Some(h) = self.hot.as_mut() else {
             return;
         };
-        self.patch_volume += e.volume_rate;
-        // the patch's accumulator exists: `begin_patch` made it
-        let Some(a) = self.acc.get_mut(c).and_then(|row| row.get_mut(w)) else {
-            return;
-        };
-        a.region[e.region.index()] += e.volume_rate * ds;
-        // the hot path of the diagnostics (every element of every patch): both v_s
-        // histograms have the same bins, so the bin is found once (the same sums as
-        // `Hist::add` on each)
+        let ds = h.ds;
+        if let Some(r) = h.region.get_mut(e.region.index()) {
+            *r += e.volume_rate * ds;
+        }
         let v = e.slip_velocity;
         if v.is_finite() {
-            debug_assert!(a.vs[0].width == a.vs[1].width && a.vs[0].w.len() == a.vs[1].w.len());
-            let k = a.vs[0].bin(v);
-            a.vs[0].add_at(k, e.pressure * e.area * ds);
-            a.vs[1].add_at(k, e.volume_rate * ds);
+            let x = v.max(0.0) / h.width;
+            // `(x as usize).min(last)` (`Hist::bin`): the same bin for x ≥ 0 or NaN (→ 0);
+            // below `last < 2³²` the narrower conversion is the same floor and cheaper.
+            let k = if x >= h.last_f {
+                h.last
+            } else if h.last <= u32::MAX as usize {
+                x as u32 as usize
+            } else {
+                x as usize
+            };
+            let load = e.pressure * e.area * ds;
+            let wear = e.volume_rate * ds;
+            if let (Some(bl), Some(bw)) = (h.load.get_mut(k), h.wear.get_mut(k)) {
+                // `Hist::add_at` on each: only finite, positive weights. Both are, except in a
+                // step that fails (e.g. an invalid hardness): one test for the common case.
+                if load > 0.0 && wear > 0.0 && load + wear < f64::INFINITY {
+                    *bl += load;
+                    *bw += wear;
+                } else {
+                    if load.is_finite() && load > 0.0 {
+                        *bl += load;
+                    }
+                    if wear.is_finite() && wear > 0.0 {
+                        *bw += wear;
+                    }
+                }
+            }
         }
-        a.vs_max = a.vs_max.max(v);
+        h.vs_max = h.vs_max.max(v);
+    }
+}
+
+impl StepSink {
+    /// Put the element sums of the patch being solved back into its [`Acc`].
+    fn put_back(&mut self) {
+        let Some(h) = self.hot.take() else {
+            return;
+        };
+        if let Some(a) = self.acc.get_mut(h.curve).and_then(|r| r.get_mut(h.wheel)) {
+            a.region = h.region;
+            a.vs[0].w = h.load;
+            a.vs[1].w = h.wear;
+            a.vs_max = h.vs_max;
+        }
     }
 }
 
@@ -310,8 +366,8 @@ impl PatchSink for StepSink {
             TREAD
         };
         let key = (p.at.curve, p.at.wheel, p.at.sample);
+        self.put_back();
         self.current = Some((p.at.curve, p.at.wheel, p.distance, zone, p.normal_force));
-        self.patch_volume = 0.0;
         let new_loaded = self.last_loaded != Some(key);
         let new_flange = zone == FLANGE && self.last_flange != Some(key);
         if new_flange {
@@ -326,9 +382,24 @@ impl PatchSink for StepSink {
         a.hardness = p.hardness;
         a.loaded_samples += f64::from(u8::from(new_loaded));
         a.flange_samples += f64::from(u8::from(new_flange));
+        debug_assert!(a.vs[0].width == a.vs[1].width && a.vs[0].w.len() == a.vs[1].w.len());
+        let last = a.vs[0].w.len().min(a.vs[1].w.len()).saturating_sub(1);
+        self.hot = Some(Hot {
+            curve: p.at.curve,
+            wheel: p.at.wheel,
+            ds: p.distance,
+            region: a.region,
+            load: std::mem::take(&mut a.vs[0].w),
+            wear: std::mem::take(&mut a.vs[1].w),
+            width: a.vs[0].width,
+            last,
+            last_f: last as f64,
+            vs_max: a.vs_max,
+        });
     }
 
     fn end_patch(&mut self, d: &PatchDone) {
+        self.put_back();
         let Some((c, w, ds, zone, force)) = self.current.take() else {
             return;
         };
@@ -666,14 +737,15 @@ impl StepSink {
             acc: Vec::new(),
             centres: Vec::new(),
             current: None,
+            hot: None,
             last_loaded: None,
             last_flange: None,
-            patch_volume: 0.0,
         }
     }
 
     /// The step's diagnostics, curves named.
     pub(super) fn finish<S: CurveSamples>(mut self, curves: &[S]) -> StepDiagnostics {
+        self.put_back();
         // curves of weight 0 are not evaluated and have no id
         self.curves = curves
             .iter()
