@@ -735,6 +735,8 @@ pub struct SlipElement {
 
 /// Constants of one solve of [`FastsimStrips::solve_elements`] used by every row.
 struct Row {
+    l1: f64,
+    l3: f64,
     eta: f64,
     phi: f64,
     eta_l2: f64,
@@ -793,6 +795,57 @@ fn march_strip<const NX: usize>(
         }
         cx = tx;
         cy = ty;
+    }
+}
+
+/// [`march_strip`] on two strips at once: each lane the same operations in the same order
+/// (IEEE packed and scalar arithmetic agree bit for bit), so the same stresses and marks.
+#[inline(always)]
+fn march_pair<const NX: usize>(
+    c: &Row,
+    [sa, sb]: [StripAt; 2],
+    (smid, step, q): (&[f64; NX], &[f64; NX], &[f64; NX]),
+    slips: &mut [u64; NX],
+) {
+    let rows = smid
+        .iter()
+        .zip(step.iter())
+        .zip(q.iter().zip(slips.iter_mut()));
+    let (mut cx, mut cy) = ([0.0f64; 2], [0.0f64; 2]);
+    for (i, ((&sm, &stp), (&qi, m))) in rows.enumerate() {
+        // Row 0: the half step (`stp · Δx_j`, `rx · stp`); rows ≥ 1 have `stp = 1`.
+        let (ds, rxs) = if i == 0 {
+            ([stp * sa.dx, stp * sb.dx], [sa.rx * stp, sb.rx * stp])
+        } else {
+            ([sa.dx, sb.dx], [sa.rx, sb.rx])
+        };
+        let txn = [cx[0] - rxs[0], cx[1] - rxs[1]];
+        let tyn = [
+            cy[0] - (c.eta_l2 + sa.c3 * sm) * ds[0],
+            cy[1] - (c.eta_l2 + sb.c3 * sm) * ds[1],
+        ];
+        let g = [sa.gf * qi, sb.gf * qi];
+        let r2 = [
+            txn[0] * txn[0] + tyn[0] * tyn[0],
+            txn[1] * txn[1] + tyn[1] * tyn[1],
+        ];
+        let slip = [r2[0] > g[0] * g[0], r2[1] > g[1] * g[1]];
+        cx = txn;
+        cy = tyn;
+        if slip[0] | slip[1] {
+            if slip[0] {
+                let f = g[0] / math::sqrt(r2[0]);
+                cx[0] = txn[0] * f;
+                cy[0] = tyn[0] * f;
+                *m |= sa.bit;
+            }
+            if slip[1] {
+                let f = g[1] / math::sqrt(r2[1]);
+                cx[1] = txn[1] * f;
+                cy[1] = tyn[1] * f;
+                *m |= sb.bit;
+            }
+        }
     }
 }
 
@@ -949,6 +1002,8 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
         };
         let p_scale = n / (a * b * self.int_ell);
         let c = Row {
+            l1,
+            l3,
             eta,
             phi,
             eta_l2: eta / l2,
@@ -964,44 +1019,30 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
         while j0 < NY {
             let j1 = NY.min(j0 + 64);
             self.slips = [0; NX];
-            for j in j0..j1 {
-                let (Some(&yn), Some(&h)) = (self.ys.get(j), self.hs.get(j)) else {
+            // Strips two at a time (the two recurrences side by side: packed arithmetic on a
+            // host; each lane the same operations as one strip), an odd last one alone.
+            let mut j = j0;
+            let set = (a, b, xi, phi, mu, bound_scale, bound);
+            while j < j1 {
+                let Some(sa) = self.strip_setup(j, j0, &c, set, cell) else {
                     break;
                 };
-                let y = b * yn;
-                let dx = a * h * cell;
-                let gf = mu
-                    * bound_scale
-                    * match bound {
-                        Bound::Elliptic => h,
-                        Bound::Parabolic => h * h,
-                    };
-                let rx = (xi / l1 - phi * y / l3) * dx;
-                let half = a * h;
-                if let (Some(hf), Some(d), Some(wx)) =
-                    (self.half.get_mut(j), self.dx.get_mut(j), self.wx.get_mut(j))
-                {
-                    *hf = half;
-                    *d = dx;
-                    *wx = xi - phi * y;
-                }
+                let pair = if j + 1 < j1 {
+                    self.strip_setup(j + 1, j0, &c, set, cell)
+                } else {
+                    None
+                };
                 let q = match bound {
                     Bound::Elliptic => &self.q_ell,
                     Bound::Parabolic => &self.q_par,
                 };
-                march_strip(
-                    &c,
-                    StripAt {
-                        bit: 1u64 << (j - j0),
-                        dx,
-                        rx,
-                        gf,
-                        // `φ/L3 · a h_j · s̄_i` is `(φ/L3 · a h_j) · s̄_i`
-                        c3: c.phi_l3 * half,
-                    },
-                    (&self.smid, &self.step, q),
-                    &mut self.slips,
-                );
+                if let Some(sb) = pair {
+                    march_pair(&c, [sa, sb], (&self.smid, &self.step, q), &mut self.slips);
+                    j += 2;
+                } else {
+                    march_strip(&c, sa, (&self.smid, &self.step, q), &mut self.slips);
+                    j += 1;
+                }
             }
             for (&m, (&si, &qe)) in self.slips.iter().zip(self.ss.iter().zip(self.q_ell.iter())) {
                 let mut mask = m;
@@ -1038,6 +1079,42 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
         }
         self.solved = true;
         Ok(())
+    }
+
+    /// The constants of strip `j` (block from `j0`) of a solve, storing its `a h_j`, `Δx_j`
+    /// and `ξ − φ y_j` for the wear pass; `None` out of range.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn strip_setup(
+        &mut self,
+        j: usize,
+        j0: usize,
+        c: &Row,
+        (a, b, xi, phi, mu, bound_scale, bound): (f64, f64, f64, f64, f64, f64, Bound),
+        cell: f64,
+    ) -> Option<StripAt> {
+        let (&yn, &h) = (self.ys.get(j)?, self.hs.get(j)?);
+        let y = b * yn;
+        let dx = a * h * cell;
+        let gf = mu
+            * bound_scale
+            * match bound {
+                Bound::Elliptic => h,
+                Bound::Parabolic => h * h,
+            };
+        let rx = (xi / c.l1 - phi * y / c.l3) * dx;
+        let half = a * h;
+        *self.half.get_mut(j)? = half;
+        *self.dx.get_mut(j)? = dx;
+        *self.wx.get_mut(j)? = xi - phi * y;
+        Some(StripAt {
+            bit: 1u64 << (j - j0),
+            dx,
+            rx,
+            gf,
+            // `φ/L3 · a h_j · s̄_i` is `(φ/L3 · a h_j) · s̄_i`
+            c3: c.phi_l3 * half,
+        })
     }
 
     /// `true` after a successful [`Self::solve`].

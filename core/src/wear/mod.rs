@@ -757,6 +757,37 @@ mod tests {
                 let va = patch_wear(&*fs, &model, &mut a).unwrap();
                 let vb = streamed_patch_wear(&mut st, &inp, &m, &model, &mut b).unwrap();
                 assert_eq!(va.to_bits(), vb.to_bits(), "case {c}");
+                // The observer sees the slipping elements row by row, strips ascending (the
+                // stored field's order), with the stored field's pressure and slip velocity.
+                struct Order(std::vec::Vec<(usize, u64, u64)>);
+                impl ElementSink for Order {
+                    fn element(&mut self, e: &ElementWear) {
+                        self.0
+                            .push((e.strip, e.pressure.to_bits(), e.slip_velocity.to_bits()));
+                    }
+                }
+                let mut seen = Order(std::vec::Vec::new());
+                let mut o = StripWear::<NY>::new();
+                let vo = streamed_patch_wear_observed(&mut st, &inp, &m, &model, &mut o, &mut seen)
+                    .unwrap();
+                assert_eq!(vo.to_bits(), vb.to_bits(), "case {c}");
+                let mut want = std::vec::Vec::new();
+                if load > 0.0 {
+                    for i in 0..NX {
+                        for j in 0..NY {
+                            let e = fs.element(i, j).unwrap();
+                            if e.slip && e.slip_velocity > 0.0 {
+                                want.push((j, e.pressure.to_bits(), e.slip_velocity.to_bits()));
+                            }
+                        }
+                    }
+                }
+                if NY > 64 {
+                    // per block of 64 strips: the same elements, block after block
+                    seen.0.sort_unstable();
+                    want.sort_unstable();
+                }
+                assert_eq!(seen.0, want, "case {c}: element order");
                 assert_eq!(a.width.to_bits(), b.width.to_bits());
                 for j in 0..NY {
                     assert_eq!(a.y[j].to_bits(), b.y[j].to_bits(), "case {c} strip {j}");
@@ -813,6 +844,9 @@ mod tests {
         }
         check::<50, 50>(60);
         check::<7, 5>(200);
+        // An odd number of strips (pairs and a single one), and two blocks of strips (64 + 3).
+        check::<9, 61>(30);
+        check::<6, 67>(30);
     }
 
     #[test]

@@ -297,36 +297,40 @@ impl ElementSink for StepSink {
             *r += e.volume_rate * ds;
         }
         let v = e.slip_velocity;
-        if v.is_finite() {
-            let x = v.max(0.0) / h.width;
-            // `(x as usize).min(last)` (`Hist::bin`): the same bin for x ≥ 0 or NaN (→ 0);
-            // below `last < 2³²` the narrower conversion is the same floor and cheaper.
-            let k = if x >= h.last_f {
-                h.last
-            } else if h.last <= u32::MAX as usize {
-                x as u32 as usize
+        if !v.is_finite() {
+            h.vs_max = h.vs_max.max(v);
+            return;
+        }
+        // `v.max(0.0)` and `vs_max.max(v)` for a finite `v` (`vs_max` is never NaN): the same
+        // values without `max`'s NaN handling (±0 give the same bin 0).
+        if v > h.vs_max {
+            h.vs_max = v;
+        }
+        let x = (if v > 0.0 { v } else { 0.0 }) / h.width;
+        // `(x as usize).min(last)` (`Hist::bin`): the same bin for x ≥ 0 or NaN (→ 0);
+        // below `last < 2³²` the narrower conversion is the same floor and cheaper.
+        let k = if x < h.last_f && h.last <= u32::MAX as usize {
+            x as u32 as usize
+        } else {
+            (x as usize).min(h.last)
+        };
+        let load = e.pressure * e.area * ds;
+        let wear = e.volume_rate * ds;
+        if let (Some(bl), Some(bw)) = (h.load.get_mut(k), h.wear.get_mut(k)) {
+            // `Hist::add_at` on each: only finite, positive weights. Both are, except in a
+            // step that fails (e.g. an invalid hardness): one test for the common case.
+            if load > 0.0 && wear > 0.0 && load + wear < f64::INFINITY {
+                *bl += load;
+                *bw += wear;
             } else {
-                x as usize
-            };
-            let load = e.pressure * e.area * ds;
-            let wear = e.volume_rate * ds;
-            if let (Some(bl), Some(bw)) = (h.load.get_mut(k), h.wear.get_mut(k)) {
-                // `Hist::add_at` on each: only finite, positive weights. Both are, except in a
-                // step that fails (e.g. an invalid hardness): one test for the common case.
-                if load > 0.0 && wear > 0.0 && load + wear < f64::INFINITY {
+                if load.is_finite() && load > 0.0 {
                     *bl += load;
+                }
+                if wear.is_finite() && wear > 0.0 {
                     *bw += wear;
-                } else {
-                    if load.is_finite() && load > 0.0 {
-                        *bl += load;
-                    }
-                    if wear.is_finite() && wear > 0.0 {
-                        *bw += wear;
-                    }
                 }
             }
         }
-        h.vs_max = h.vs_max.max(v);
     }
 }
 
