@@ -137,7 +137,8 @@ pub struct ElementWear {
 /// the no-op observer.
 pub trait ElementSink {
     /// One slipping element with `|w| > 0` (adhesion elements and zero slip do not wear and are
-    /// not reported), in marching order.
+    /// not reported), in the order of [`FastsimStrips::solve_elements`] (row by row from the
+    /// leading edge, strips ascending).
     fn element(&mut self, element: &ElementWear);
 }
 
@@ -437,15 +438,33 @@ pub fn streamed_patch_wear_observed<const NX: usize, const NY: usize, E: Element
     let h = model.hardness;
     let map = &model.map;
     let dy_cell = 2.0 * input.b / NY as f64;
+    // `WearMap::region` / `coefficient` with the pressure border `ratio · H` formed once (the
+    // same product, so the same comparisons), and `k` picked by the region.
+    let seizure = map.pressure_ratio * h;
     fastsim
         .solve_elements(input, material, |e| {
-            let k = map.coefficient(e.pressure, e.slip_velocity, h);
+            let region = if e.pressure > seizure {
+                WearRegion::Seizure
+            } else if e.slip_velocity < map.v_low {
+                WearRegion::Mild
+            } else if e.slip_velocity <= map.v_high {
+                WearRegion::Severe
+            } else {
+                WearRegion::MildOxidative
+            };
+            let [k1, k2, k3, k4] = map.k;
+            let k = match region {
+                WearRegion::Seizure => k1,
+                WearRegion::Mild => k2,
+                WearRegion::Severe => k3,
+                WearRegion::MildOxidative => k4,
+            };
             sink.element(&ElementWear {
                 strip: e.strip,
                 pressure: e.pressure,
                 slip_velocity: e.slip_velocity,
                 area: e.dx * dy_cell,
-                region: map.region(e.pressure, e.slip_velocity, h),
+                region,
                 volume_rate: k * e.pressure * e.slip * e.dx / h * dy_cell,
             });
             k
@@ -755,6 +774,37 @@ mod tests {
                 let va = patch_wear(&*fs, &model, &mut a).unwrap();
                 let vb = streamed_patch_wear(&mut st, &inp, &m, &model, &mut b).unwrap();
                 assert_eq!(va.to_bits(), vb.to_bits(), "case {c}");
+                // The observer sees the slipping elements row by row, strips ascending (the
+                // stored field's order), with the stored field's pressure and slip velocity.
+                struct Order(std::vec::Vec<(usize, u64, u64)>);
+                impl ElementSink for Order {
+                    fn element(&mut self, e: &ElementWear) {
+                        self.0
+                            .push((e.strip, e.pressure.to_bits(), e.slip_velocity.to_bits()));
+                    }
+                }
+                let mut seen = Order(std::vec::Vec::new());
+                let mut o = StripWear::<NY>::new();
+                let vo = streamed_patch_wear_observed(&mut st, &inp, &m, &model, &mut o, &mut seen)
+                    .unwrap();
+                assert_eq!(vo.to_bits(), vb.to_bits(), "case {c}");
+                let mut want = std::vec::Vec::new();
+                if load > 0.0 {
+                    for i in 0..NX {
+                        for j in 0..NY {
+                            let e = fs.element(i, j).unwrap();
+                            if e.slip && e.slip_velocity > 0.0 {
+                                want.push((j, e.pressure.to_bits(), e.slip_velocity.to_bits()));
+                            }
+                        }
+                    }
+                }
+                if NY > 64 {
+                    // per block of 64 strips: the same elements, block after block
+                    seen.0.sort_unstable();
+                    want.sort_unstable();
+                }
+                assert_eq!(seen.0, want, "case {c}: element order");
                 assert_eq!(a.width.to_bits(), b.width.to_bits());
                 for j in 0..NY {
                     assert_eq!(a.y[j].to_bits(), b.y[j].to_bits(), "case {c} strip {j}");
@@ -811,6 +861,9 @@ mod tests {
         }
         check::<50, 50>(60);
         check::<7, 5>(200);
+        // An odd number of strips (pairs and a single one), and two blocks of strips (64 + 3).
+        check::<9, 61>(30);
+        check::<6, 67>(30);
     }
 
     #[test]
