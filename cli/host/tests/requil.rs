@@ -173,3 +173,57 @@ fn centred_sample_on_straight_track_stays_centred() {
         }
     }
 }
+
+/// The grouped-difference Jacobian (`requil::Jacobian`) equals the column-by-column one at
+/// another state and on another curve, and the modified Newton from a neighbouring curve's
+/// steady state reaches the oracle's steady state.
+#[test]
+fn grouped_jacobian_and_modified_newton_match_the_oracle() {
+    use wearcore_host::sim::oracle::{circular_curve_equilibrium, OracleOptions};
+    use wearcore_host::wearloop::requil::{full_jacobian, solve_from, Jacobian, TOLERANCE};
+    let opts = OracleOptions::default();
+    let (la, lb) = (layout(Some(500.0), 0.09), layout(Some(420.0), 0.09));
+    let (va, vb) = (
+        Vehicle::new(&coach(), &la, None, tables()).unwrap(),
+        Vehicle::new(&coach(), &lb, None, tables()).unwrap(),
+    );
+    let mid = |l: &TrackLayout| 0.5 * (l.boundaries()[1] + l.boundaries()[2]);
+    let qa = circular_curve_equilibrium(&va, &opts).unwrap();
+    let jac = Jacobian::at(&va, mid(&la), &qa.q).unwrap();
+    // the coach's wheelset columns fall into 4 groups (front / rear bogie pairs)
+    assert_eq!(jac.colours(), 4);
+    let mut q = qa.q;
+    for (i, d) in [0.4e-3, 0.3e-3, -0.2e-3, 0.5e-3].iter().enumerate() {
+        q[2 * i] += d;
+        q[2 * i + 1] += 0.1 * d;
+    }
+    let (g, f) = (
+        jac.refresh(&vb, mid(&lb), &q).unwrap(),
+        full_jacobian(&vb, mid(&lb), &q).unwrap(),
+    );
+    let big = f.amax();
+    let d = (g - f).amax();
+    eprintln!("grouped vs full Jacobian: {d:.2e} of {big:.2e}");
+    assert!(
+        d <= 1e-7 * big,
+        "grouped Jacobian differs by {d:.2e} (of {big:.2e})"
+    );
+    let qb = circular_curve_equilibrium(&vb, &opts).unwrap();
+    let (qn, res, st) = solve_from(&vb, mid(&lb), qa.q, &jac).unwrap();
+    let diff = qn
+        .iter()
+        .zip(&qb.q)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "modified Newton R500 -> R420: {} iterations, {} refreshes, {} evaluations; \
+         |q - q_oracle| {diff:.2e}, residual {res:.1e}",
+        st.iterations, st.refreshes, st.evaluations
+    );
+    assert!(res < 1e-6);
+    assert!(
+        diff < 100.0 * TOLERANCE,
+        "steady states differ by {diff:.2e}"
+    );
+    // the start was not the solution (the test can fail)
+    assert!(qa.q.iter().zip(&qb.q).any(|(a, b)| (a - b).abs() > 1e-5));
+}

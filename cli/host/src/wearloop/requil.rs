@@ -34,6 +34,17 @@
 //!    load of the sample is kept). A stored lifted wheel stays lifted; a loaded wheel for which
 //!    the contact table has no point keeps its stored contacts.
 //!
+//! **Cost** (docs/performance.md "Re-equilibration"). The steady state on the current profile
+//! is a modified Newton ([`solve_from`]) from the table's state: at rest on rigid track the
+//! wheel–rail forces of a wheelset depend on its own `(y, ψ)` only and the rest of the
+//! residual is linear, so the Jacobian is the table's for the 7 bogie and car-body columns and
+//! the 8 wheelset columns come from 4 grouped central differences (wheelsets of different
+//! bogies share a group: 8 residual evaluations instead of 30, [`Jacobian`]); it is refreshed
+//! only when a step contracts the residual by less than [`CONTRACTION`] or needs the line
+//! search. Same fixed point and step tolerance [`TOLERANCE`] as the oracle's Newton; a Newton
+//! that stalls at a kink of the contact forces (flange onset) goes to the continuation at
+//! once instead of creeping to the iteration limit.
+//!
 //! The corrected samples go through the ordinary wear step (re-detection at `eta'`, matching,
 //! Hertz, FASTSIM, wear map) without flange-contact tracking: the shift is the mechanics'.
 //! On the table's own profile the shifts are zero and the contacts are the stored ones (tests
@@ -66,7 +77,7 @@ const CONTINUATION: usize = 10;
 pub struct Requilibration {
     /// Per case; `Err(reason)` if the table's profile has no steady state for it (its samples
     /// then keep their stored positions until the next MBS run).
-    base: Vec<Result<[f64; NDOF], String>>,
+    base: Vec<Result<([f64; NDOF], Jacobian), String>>,
 }
 
 /// Per case: the shifts `[Δy, Δψ]` of the four wheelsets and the corrected records.
@@ -85,6 +96,9 @@ pub struct Corrected {
     /// wheelset of a sharp curve quasi-statically (Newton runs it to the contact table's edge),
     /// on the current profile or already on the table's.
     pub failed: Vec<(String, String)>,
+    /// Newton statistics of the steady states on the current profile (case order; default
+    /// for a failed case or one solved by continuation).
+    pub newton: Vec<NewtonStats>,
 }
 
 fn builtin_of(set: &SimSet) -> Result<&BuiltinMbs> {
@@ -194,34 +208,272 @@ fn circle_middle(layout: &TrackLayout) -> f64 {
     0.5 * (b[1] + b[2])
 }
 
-/// Steady state of `case` (warm start from `warm` if given; continuation from straight track
-/// otherwise, or if the warm start fails).
-fn steady(
+/// Convergence of the re-equilibration's Newton: largest position update \[m or rad\] of a full
+/// step (as [`OracleOptions`]' default).
+pub const TOLERANCE: f64 = 1e-11;
+/// Finite-difference step of the Jacobian \[m or rad\] (as [`OracleOptions`]' default).
+const FD_STEP: f64 = 1e-6;
+/// Largest number of Newton iterations of [`solve_from`].
+const MAX_ITERATIONS: usize = 100;
+/// A Newton step whose residual norm falls by less than this factor refreshes the Jacobian.
+const CONTRACTION: f64 = 0.5;
+
+/// Residual of the static equilibrium as the oracle's: generalised forces at rest relative to
+/// the static wheel load.
+fn residual(veh: &Vehicle<'_>, s_c: f64, q: &[f64; NDOF]) -> Result<[f64; NDOF]> {
+    let f = veh.generalized_forces(s_c, q, &[0.0; NDOF], None)?;
+    let w = veh.static_wheel_load();
+    Ok(core::array::from_fn(|i| f[i] / w))
+}
+
+fn norm2(r: &[f64; NDOF]) -> f64 {
+    r.iter().map(|x| x * x).sum()
+}
+
+/// A Jacobian of the steady-state residual.
+pub type Matrix = nalgebra::SMatrix<f64, NDOF, NDOF>;
+
+/// The steady-state Jacobian's structure (module docs, "Cost"): at rest on rigid track the
+/// wheel–rail forces of wheelset `w` depend on its own `(y, ψ)` only and every other term of
+/// the residual (suspension, pseudo-forces) is linear, so `J(q) = K + C(q)` with `C`
+/// block-diagonal over the wheelsets. The columns of the bogie and car-body DOFs are constant;
+/// the wheelset columns are found by central differences of column groups (`colours`) whose
+/// rows do not overlap, from the full Jacobian's zero pattern at the table's state.
+#[derive(Debug, Clone)]
+pub struct Jacobian {
+    /// The full central-difference Jacobian at the table's state (table profile).
+    full: Matrix,
+    /// Groups of wheelset columns (`0..8`) with disjoint nonzero rows.
+    colours: Vec<Vec<usize>>,
+}
+
+/// The central-difference Jacobian, column by column (30 residual evaluations).
+pub fn full_jacobian(veh: &Vehicle<'_>, s_c: f64, q: &[f64; NDOF]) -> Result<Matrix> {
+    let mut jac = Matrix::zeros();
+    for j in 0..NDOF {
+        let (mut qp, mut qm) = (*q, *q);
+        qp[j] += FD_STEP;
+        qm[j] -= FD_STEP;
+        let (rp, rm) = (residual(veh, s_c, &qp)?, residual(veh, s_c, &qm)?);
+        for i in 0..NDOF {
+            jac[(i, j)] = (rp[i] - rm[i]) / (2.0 * FD_STEP);
+        }
+    }
+    Ok(jac)
+}
+
+impl Jacobian {
+    /// The full Jacobian at `q` and the column groups from its zero pattern (greedy, in column
+    /// order).
+    pub fn at(veh: &Vehicle<'_>, s_c: f64, q: &[f64; NDOF]) -> Result<Self> {
+        let full = full_jacobian(veh, s_c, q)?;
+        let rows =
+            |j: usize| -> Vec<usize> { (0..NDOF).filter(|&i| full[(i, j)] != 0.0).collect() };
+        let mut colours: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+        for j in 0..8 {
+            let rj = rows(j);
+            match colours
+                .iter_mut()
+                .find(|(_, used)| rj.iter().all(|i| !used.contains(i)))
+            {
+                Some((cols, used)) => {
+                    cols.push(j);
+                    used.extend_from_slice(&rj);
+                }
+                None => colours.push((vec![j], rj)),
+            }
+        }
+        Ok(Jacobian {
+            full,
+            colours: colours.into_iter().map(|(c, _)| c).collect(),
+        })
+    }
+
+    /// The Jacobian at `q` for the vehicle `veh` (any profile): the constant columns of
+    /// [`Self::full`], the wheelset columns by grouped central differences
+    /// (`2 × colours` residual evaluations, 8 on the coach instead of 30).
+    pub fn refresh(&self, veh: &Vehicle<'_>, s_c: f64, q: &[f64; NDOF]) -> Result<Matrix> {
+        let mut jac = self.full;
+        for cols in &self.colours {
+            let (mut qp, mut qm) = (*q, *q);
+            for &j in cols {
+                qp[j] += FD_STEP;
+                qm[j] -= FD_STEP;
+            }
+            let (rp, rm) = (residual(veh, s_c, &qp)?, residual(veh, s_c, &qm)?);
+            for &j in cols {
+                for i in 0..NDOF {
+                    jac[(i, j)] = 0.0;
+                }
+            }
+            for i in 0..NDOF {
+                let d = (rp[i] - rm[i]) / (2.0 * FD_STEP);
+                // the row belongs to the one column of the group that has it at the table's
+                // state (disjoint by construction); a row none has stays zero
+                if let Some(&j) = cols.iter().find(|&&j| self.full[(i, j)] != 0.0) {
+                    jac[(i, j)] = d;
+                }
+            }
+        }
+        Ok(jac)
+    }
+
+    /// The number of column groups (2 residual evaluations each per refresh).
+    pub fn colours(&self) -> usize {
+        self.colours.len()
+    }
+}
+
+/// Newton statistics of one steady state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NewtonStats {
+    /// Iterations.
+    pub iterations: usize,
+    /// Jacobian refreshes (grouped differences).
+    pub refreshes: usize,
+    /// Residual evaluations in all.
+    pub evaluations: usize,
+}
+
+/// The steady state from `q0` (the table's state) on the vehicle `veh`: Newton with the
+/// table's Jacobian `jac` refreshed by grouped differences only when a step contracts the
+/// residual norm by less than [`CONTRACTION`] or the line search fails (a modified Newton: the
+/// same fixed point, the same [`TOLERANCE`] on the last full step as the oracle's Newton, the
+/// same backtracking and 2 mm / 2 mrad step limit).
+pub fn solve_from(
+    veh: &Vehicle<'_>,
+    s_c: f64,
+    q0: [f64; NDOF],
+    jac: &Jacobian,
+) -> Result<([f64; NDOF], f64, NewtonStats)> {
+    let grid = veh.contact_grid();
+    let inside = |q: &[f64; NDOF]| (0..4).all(|w| q[2 * w] > grid.0 && q[2 * w] < grid.1);
+    let mut st = NewtonStats::default();
+    let mut q = q0;
+    let mut r = residual(veh, s_c, &q)?;
+    st.evaluations += 1;
+    let mut lu = jac.refresh(veh, s_c, &q)?.lu();
+    st.refreshes += 1;
+    st.evaluations += 2 * jac.colours();
+    let mut fresh = true;
+    while st.iterations < MAX_ITERATIONS {
+        st.iterations += 1;
+        let b = nalgebra::SVector::<f64, NDOF>::from_fn(|i, _| -r[i]);
+        let dx = lu
+            .solve(&b)
+            .filter(|x| x.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| anyhow!("re-equilibration: singular Jacobian"))?;
+        let big = dx.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
+        if big < TOLERANCE {
+            // converged: the update is below the tolerance (at the residual's round-off the
+            // line search could not decrease the norm any more)
+            break;
+        }
+        let mut lambda = if big > 2e-3 { 2e-3 / big } else { 1.0 };
+        let n0 = norm2(&r);
+        let mut accepted = None;
+        for _ in 0..30 {
+            let qt: [f64; NDOF] = core::array::from_fn(|i| q[i] + lambda * dx[i]);
+            // a trial state outside the contact table is an error of the model: rejected
+            let rt = residual(veh, s_c, &qt);
+            st.evaluations += 1;
+            if let Ok(rt) = rt {
+                if inside(&qt) && (norm2(&rt) < n0 || lambda < 1e-6) {
+                    accepted = Some((qt, rt));
+                    break;
+                }
+            }
+            lambda *= 0.5;
+        }
+        let Some((qt, rt)) = accepted else {
+            if fresh {
+                bail!(
+                    "re-equilibration: line search failed at iteration {}",
+                    st.iterations
+                );
+            }
+            // the stale Jacobian's direction: refresh at q and retry
+            lu = jac.refresh(veh, s_c, &q)?.lu();
+            st.refreshes += 1;
+            st.evaluations += 2 * jac.colours();
+            fresh = true;
+            continue;
+        };
+        let step = lambda * big;
+        if fresh && lambda < 1e-6 {
+            // no descent along the exact Newton direction: stuck at a kink of the contact
+            // forces (the onset of a flange contact); the oracle's Newton would creep on by
+            // ≈ 1e-10 per iteration to its iteration limit. The caller falls back to
+            // continuation.
+            bail!(
+                "re-equilibration: Newton stalled at iteration {} (|r|² {n0:.2e})",
+                st.iterations
+            );
+        }
+        let contracted = norm2(&rt) <= CONTRACTION * CONTRACTION * n0;
+        q = qt;
+        r = rt;
+        if step < TOLERANCE && lambda == 1.0 {
+            break;
+        }
+        fresh = false;
+        if !contracted || lambda < 1.0 {
+            lu = jac.refresh(veh, s_c, &q)?.lu();
+            st.refreshes += 1;
+            st.evaluations += 2 * jac.colours();
+            fresh = true;
+        }
+    }
+    let res = r.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    Ok((q, res, st))
+}
+
+/// Steady state of `case` on the table's profile (continuation from straight track,
+/// [`curving_equilibrium`]) and its Jacobian.
+fn steady_base(
     params: &VehicleParams,
     case: &Case,
     layout: &TrackLayout,
     tables: SimTables<'_>,
-    warm: Option<[f64; NDOF]>,
-) -> Result<[f64; NDOF]> {
+) -> Result<([f64; NDOF], Jacobian)> {
     let opts = OracleOptions::default();
-    if let Some(q0) = warm {
-        let veh = vehicle(params, case, layout, tables)?;
-        if let Ok(qs) = quasi_static_from(&veh, circle_middle(layout), q0, &opts) {
-            if qs.residual < 1e-6 {
-                return Ok(qs.q);
-            }
-        }
-    }
     let mut p = params.clone();
     p.friction = case.key.friction;
+    let mut q = curving_equilibrium(&p, layout, tables, CONTINUATION, &opts)?.q;
+    let veh = vehicle(params, case, layout, tables)?;
     if case.braking() != 0.0 {
-        // continuation with the braked model: the oracle's continuation builds its own
-        // vehicles unbraked, so start it from the unbraked state and finish braked
-        let q0 = curving_equilibrium(&p, layout, tables, CONTINUATION, &opts)?.q;
-        let veh = vehicle(params, case, layout, tables)?;
-        return Ok(quasi_static_from(&veh, circle_middle(layout), q0, &opts)?.q);
+        // the oracle's continuation builds its own vehicles unbraked: finish braked
+        q = quasi_static_from(&veh, circle_middle(layout), q, &opts)?.q;
     }
-    Ok(curving_equilibrium(&p, layout, tables, CONTINUATION, &opts)?.q)
+    let jac = Jacobian::at(&veh, circle_middle(layout), &q)?;
+    Ok((q, jac))
+}
+
+/// Steady state of `case` on the current profile from the table's state (module docs):
+/// [`solve_from`]; continuation from straight track if that fails.
+fn steady_now(
+    params: &VehicleParams,
+    case: &Case,
+    layout: &TrackLayout,
+    tables: SimTables<'_>,
+    base: &([f64; NDOF], Jacobian),
+) -> Result<([f64; NDOF], NewtonStats)> {
+    let veh = vehicle(params, case, layout, tables)?;
+    let r = solve_from(&veh, circle_middle(layout), base.0, &base.1);
+    if let Ok((q, res, st)) = r {
+        if res < 1e-6 {
+            return Ok((q, st));
+        }
+    }
+    if std::env::var_os("WEARCORE_REQUIL_TRACE").is_some() {
+        let why = match &r {
+            Ok((_, res, st)) => format!("residual {res:.1e} after {st:?}"),
+            Err(e) => format!("{e:#}"),
+        };
+        eprintln!("requil {}: continuation ({why})", case.name);
+    }
+    let (q, _) = steady_base(params, case, layout, tables)?;
+    Ok((q, NewtonStats::default()))
 }
 
 fn sim_tables<'a>(ct: &'a CaseTables, i: usize, set: &SimSet) -> Result<SimTables<'a>> {
@@ -237,8 +489,11 @@ fn sim_tables<'a>(ct: &'a CaseTables, i: usize, set: &SimSet) -> Result<SimTable
 impl Requilibration {
     /// The steady state of every case's vehicle on the table's profiles (`[case][DOF]`, the
     /// state order of [`Vehicle`]).
-    pub fn base(&self) -> &[Result<[f64; NDOF], String>] {
-        &self.base
+    pub fn base(&self) -> Vec<Result<[f64; NDOF], String>> {
+        self.base
+            .iter()
+            .map(|b| b.as_ref().map(|(q, _)| *q).map_err(Clone::clone))
+            .collect()
     }
 
     /// The steady states of every case with the wheel profiles `wheels` a table was made with
@@ -256,7 +511,7 @@ impl Requilibration {
             let layout = TrackLayout::new(&case.curve)
                 .map_err(|e| anyhow!("{}", wearcore::error::chain(&e)))?;
             Ok(
-                steady(&params, case, &layout, sim_tables(&ct, i, set)?, None)
+                steady_base(&params, case, &layout, sim_tables(&ct, i, set)?)
                     .map_err(|e| format!("on the table's profile: {e:#}")),
             )
         })?;
@@ -289,17 +544,18 @@ impl Requilibration {
             let layout = TrackLayout::new(&case.curve)
                 .map_err(|e| anyhow!("{}", wearcore::error::chain(&e)))?;
             let tables = sim_tables(&ct, i, set)?;
-            let now = base[i].clone().and_then(|b| {
-                steady(&params, case, &layout, tables, Some(b))
-                    .map(|q| (b, q))
+            let now = base[i].as_ref().map_err(Clone::clone).and_then(|b| {
+                steady_now(&params, case, &layout, tables, b)
+                    .map(|(q, st)| (b.0, q, st))
                     .map_err(|e| format!("{e:#}"))
             });
-            let (shift, failed) = match now {
-                Ok((b, q)) => (
+            let (shift, failed, stats) = match now {
+                Ok((b, q, st)) => (
                     core::array::from_fn(|w| [q[2 * w] - b[2 * w], q[2 * w + 1] - b[2 * w + 1]]),
                     None,
+                    st,
                 ),
-                Err(e) => ([[0.0; 2]; 4], Some(e)),
+                Err(e) => ([[0.0; 2]; 4], Some(e), NewtonStats::default()),
             };
             let k = table
                 .find(&case.key)
@@ -312,20 +568,21 @@ impl Requilibration {
             let veh = vehicle(&params, case, &layout, tables)?;
             let (recs, kept) =
                 correct_curve(&veh, &view, circle_middle(&layout), &shift).with_context(cx)?;
-            Ok((shift, (view.info(), recs), kept, failed))
+            Ok((shift, (view.info(), recs), kept, failed, stats))
         })?;
         let mut out = Corrected {
             shift: Vec::with_capacity(cases.len()),
             curves: Vec::with_capacity(cases.len()),
             kept: 0,
             failed: Vec::new(),
+            newton: Vec::with_capacity(cases.len()),
         };
         if std::env::var_os("WEARCORE_REQUIL_TRACE").is_some() {
-            for ((case, (sh, _, _, _)), q) in cases.iter().zip(&done).zip(base) {
-                let Ok(q) = q else { continue };
+            for ((case, (sh, _, _, _, st)), q) in cases.iter().zip(&done).zip(base) {
+                let Ok((q, _)) = q else { continue };
                 eprintln!(
                     "requil {}: base y1 {:.2} mm ψ1 {:.2} mrad; shift y [{:.3} {:.3} {:.3} {:.3}] mm, \
-                     ψ [{:.3} {:.3} {:.3} {:.3}] mrad",
+                     ψ [{:.3} {:.3} {:.3} {:.3}] mrad; newton {} it, {} refreshes, {} evaluations",
                     case.name,
                     q[0] * 1e3,
                     q[1] * 1e3,
@@ -336,12 +593,16 @@ impl Requilibration {
                     sh[0][1] * 1e3,
                     sh[1][1] * 1e3,
                     sh[2][1] * 1e3,
-                    sh[3][1] * 1e3
+                    sh[3][1] * 1e3,
+                    st.iterations,
+                    st.refreshes,
+                    st.evaluations
                 );
             }
         }
-        for ((shift, curve, kept, failed), case) in done.into_iter().zip(cases) {
+        for ((shift, curve, kept, failed, stats), case) in done.into_iter().zip(cases) {
             out.kept += kept;
+            out.newton.push(stats);
             if let Some(why) = failed {
                 out.failed.push((case.name.clone(), why));
             }
