@@ -5,7 +5,8 @@
 //! from the table's state) and the contacts of every stored sample — what a simplified step of
 //! `qs` pays on top of the wear step. The table is made once by an MBS run with the new S1002
 //! wheel; the benchmark re-equilibrates it on the same profile (the Newton start is then the
-//! solution: on a worn profile add 2–5 Newton iterations per case, a few ms each).
+//! solution: one grouped Jacobian, 9 residual evaluations per case; on a worn profile the
+//! modified Newton needs 10–45 evaluations per case, docs/performance.md).
 //!
 //! Before the criterion run it prints the process CPU time of one call (all threads).
 
