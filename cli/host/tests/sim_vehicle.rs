@@ -177,10 +177,15 @@ fn curve_layout() -> TrackLayout {
 }
 
 fn run_curve(h: f64) -> (Vec<SampleRecord>, std::time::Duration) {
+    run_curve_flange(h, None)
+}
+
+fn run_curve_flange(h: f64, flange: Option<f64>) -> (Vec<SampleRecord>, std::time::Duration) {
     let layout = curve_layout();
     let b = layout.boundaries();
     let opts = SimOptions {
         step: h,
+        flange_step: flange,
         end: Some(b[2] - 12.0),
         ..SimOptions::default()
     };
@@ -337,6 +342,42 @@ fn halving_the_step_converges() {
     );
     assert!(dy < 0.05e-3, "Δy {dy}");
     assert!(dpsi < 0.05e-3, "Δψ {dpsi}");
+}
+
+/// Largest per-record |Δeta| [m], |Δyaw| [rad] and |ΔN| [N] of two runs with the same records.
+fn record_diff(a: &[SampleRecord], b: &[SampleRecord]) -> (f64, f64, f64) {
+    assert_eq!(a.len(), b.len());
+    let (mut dy, mut dpsi, mut dn) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for (a, b) in a.iter().zip(b) {
+        assert_eq!((a.wheel, a.contact), (b.wheel, b.contact));
+        dy = dy.max((a.eta - b.eta).abs());
+        dpsi = dpsi.max((a.yaw - b.yaw).abs());
+        dn = dn.max((a.result.normal - b.result.normal).abs());
+    }
+    (dy, dpsi, dn)
+}
+
+#[test]
+fn multirate_flange_step_matches_the_fine_step() {
+    // The leading wheelset flanges on this curve: multirate 2 ms with 0.5 ms sub-steps of the
+    // wheelsets near flange contact against plain RK4 at 0.5 ms everywhere (docs/simulation.md
+    // "Time integration and output"), and against plain 2 ms (the multirate step must be used).
+    let (multi, _) = run_curve_flange(step(), Some(0.25 * step()));
+    let (fine, _) = run_curve(0.25 * step());
+    let (dy, dpsi, dn) = record_diff(&multi, &fine);
+    let (_, _, dn_coarse) = record_diff(&curve_run().records, &fine);
+    eprintln!(
+        "multirate vs 0.5 ms: max |Δy| {:.3e} mm, |Δψ| {:.3e} mrad, |ΔN| {dn:.1} N (plain 2 ms: \
+         |ΔN| {dn_coarse:.1} N)",
+        dy * 1e3,
+        dpsi * 1e3
+    );
+    assert!(dy < 0.01e-3, "Δy {dy}");
+    assert!(dpsi < 0.01e-3, "Δψ {dpsi}");
+    assert!(
+        dn > 0.0 && dn < dn_coarse,
+        "ΔN {dn} vs plain 2 ms {dn_coarse}"
+    );
 }
 
 #[test]

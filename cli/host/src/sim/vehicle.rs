@@ -2,7 +2,8 @@
 //! model"): a car body on two two-axle bogies, 15 lateral degrees of freedom plus 18 track and
 //! vertical ones, tabulated wheel–rail contact ([`ContactTable`], [`CreepTable`]), RK4
 //! integration (default step 2 ms; steps end on the samples and on the kinks of the
-//! right-hand side, a finer step near flange contact on request; [`simulate`]).
+//! right-hand side, multirate sub-steps of the wheelsets near flange contact on request;
+//! [`simulate`]).
 //!
 //! # Degrees of freedom and frames
 //! Track frame of docs/conventions.md (x forward, y left, z up). Every body is described in the
@@ -82,6 +83,8 @@ pub const DEFAULT_STEP: f64 = 2e-3;
 /// (2 ms at 65 km/h). The creep damping of the wheelsets (`≈ 2 f22/(V m_w)`, the stiffest
 /// modes) grows as `1/V`, so the stable RK4 step shrinks ∝ `V` at low speed.
 pub const STEP_PER_SPEED: f64 = 1.1e-4;
+/// Every wheelset's wheel–rail forces evaluated.
+const ALL: [bool; 4] = [true; 4];
 /// Masses \[kg\].
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -457,12 +460,13 @@ pub struct SimTables<'a> {
 /// Options of [`simulate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimOptions {
-    /// Integration step \[s\] (default [`DEFAULT_STEP`]): the largest step, used while no
-    /// wheel is near flange contact when `flange_step` is set.
+    /// Integration step \[s\] (default [`DEFAULT_STEP`]): the largest step.
     pub step: f64,
-    /// Step \[s\] while a wheel is in or near flange contact ([`Vehicle::near_flange`]; `None`
-    /// = `step` throughout). The loaded flange makes the wheelset's lateral motion a stiff
-    /// oscillation (≈ 150 Hz on the worn high rail) that RK4 at 2 ms damps (docs/simulation.md).
+    /// Sub-step \[s\] of the wheelsets in or near flange contact ([`Vehicle::flange_mask`])
+    /// inside a multirate step of `step` (`None` = plain RK4 steps of `step` throughout). The
+    /// loaded flange makes the wheelset's lateral motion a stiff oscillation (≈ 150 Hz on the
+    /// worn high rail) that RK4 at 2 ms damps (docs/simulation.md "Time integration and
+    /// output").
     pub flange_step: Option<f64>,
     /// Track coordinate of the car-body centre at `t = 0` \[m\] (default 0).
     pub start: f64,
@@ -751,7 +755,13 @@ impl<'a> Vehicle<'a> {
     /// with a contact angle above [`FLANGE_ANGLE`] (i.e. within the table's tracking separation,
     /// 0.5 mm of vertical gap, of the contact; [`ContactTableParams::separation`]).
     pub fn near_flange(&self, s_c: f64, x: &[f64; 2 * NQ]) -> bool {
-        (0..4).any(|w| {
+        self.flange_mask(s_c, x).iter().any(|&b| b)
+    }
+
+    /// Per wheelset: `true` if a wheel of wheelset `w` is in or near flange contact
+    /// ([`Self::near_flange`]).
+    pub fn flange_mask(&self, s_c: f64, x: &[f64; 2 * NQ]) -> [bool; 4] {
+        core::array::from_fn(|w| {
             let s = s_c + self.x[w];
             let rail_y = if self.frozen[w] { 0.0 } else { x[NDOF + w] };
             let y_rel = x[2 * w] - rail_y - self.alignment(s);
@@ -864,7 +874,7 @@ impl<'a> Vehicle<'a> {
         // Per contact, once per evaluation: the prepared creep patch, sin/cos γ and the
         // creepage parts that do not depend on the spin.
         let yaw_rate = dpsi / v + kappa;
-        let mut prep = [(CreepPatch::default(), 0.0, 0.0, 0.0, 0.0); 2 * STATE_POINTS];
+        let mut prep = [(CreepPatch::default(), 0.0, 0.0, 0.0, 0.0, 0.0); 2 * STATE_POINTS];
         for (slot, &(k, pt, n, a, b)) in prep.iter_mut().zip(list) {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
             let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
@@ -879,6 +889,7 @@ impl<'a> Vehicle<'a> {
                 eta,
                 sg,
                 sigma * yaw_rate * cg,
+                cg,
             );
         }
         // Creep forces for the wheelset spin Ω = V/r_s; returns Σ r_i Fx_i (the pitch moment)
@@ -896,7 +907,7 @@ impl<'a> Vehicle<'a> {
          -> Result<f64> {
             let mut m = 0.0;
             let mut fx = 0.0;
-            for (i, (&(_, pt, _, _, _), &(patch, xi_yaw, eta, sg, phi_yaw))) in
+            for (i, (&(_, pt, _, _, _), &(patch, xi_yaw, eta, sg, phi_yaw, _))) in
                 list.iter().zip(prep.iter()).enumerate()
             {
                 let c = [
@@ -1027,9 +1038,10 @@ impl<'a> Vehicle<'a> {
         // `forces`/`creeps` hold the last evaluation, which is the one at `r_s`.
         out.spin_radius = r_s;
         out.spin_slope = slope_out;
-        for (i, &(k, pt, n, a, b)) in list.iter().enumerate() {
+        for (i, (&(k, pt, n, a, b), &(_, _, _, sg, _, cg))) in
+            list.iter().zip(prep.iter()).enumerate()
+        {
             let sigma = if k == 0 { 1.0 } else { -1.0 };
-            let (sg, cg) = (math::sin(pt.angle), math::cos(pt.angle));
             let f = forces[i];
             out.force_y += -sigma * n * sg + sigma * f[1] * cg;
             out.force_x += f[0];
@@ -1064,7 +1076,7 @@ impl<'a> Vehicle<'a> {
     ) -> Result<[f64; NDOF]> {
         let qa: [f64; NQ] = core::array::from_fn(|i| if i < NDOF { q[i] } else { 0.0 });
         let va: [f64; NQ] = core::array::from_fn(|i| if i < NDOF { v[i] } else { 0.0 });
-        let f = self.forces_full(s_c, &qa, &va, contacts, None)?;
+        let f = self.forces_full(s_c, &qa, &va, contacts, None, ALL)?;
         Ok(core::array::from_fn(|i| f[i]))
     }
 
@@ -1078,11 +1090,13 @@ impl<'a> Vehicle<'a> {
         v: &[f64; NQ],
         contacts: Option<&mut [WheelsetResult; 4]>,
     ) -> Result<[f64; NQ]> {
-        self.forces_full(s_c, q, v, contacts, None)
+        self.forces_full(s_c, q, v, contacts, None, ALL)
     }
 
     /// [`Self::full_forces`]; `hints[w]` holds `(u, slope)` of the free-rolling iteration of
-    /// wheelset `w` (NaN `u` = none; warm start) and is updated.
+    /// wheelset `w` (NaN `u` = none; warm start) and is updated. Only the wheelsets with
+    /// `active[w]` get their wheel–rail forces (the others' wheelset and rail lateral forces lack
+    /// them; used by the multirate step, [`multirate_step`]).
     fn forces_full(
         &self,
         s_c: f64,
@@ -1090,6 +1104,7 @@ impl<'a> Vehicle<'a> {
         v: &[f64; NQ],
         mut contacts: Option<&mut [WheelsetResult; 4]>,
         mut hints: Option<&mut [(f64, f64); 4]>,
+        active: [bool; 4],
     ) -> Result<[f64; NQ]> {
         let p = &self.params;
         let speed = self.layout.speed();
@@ -1151,6 +1166,9 @@ impl<'a> Vehicle<'a> {
         f[12] -= self.mass[12] * au[6];
         // Wheel–rail forces.
         for w in 0..4 {
+            if !active[w] {
+                continue;
+            }
             let hint = hints.as_deref().map(|h| h[w]).filter(|h| h.0.is_finite());
             let r = self.wheelset_contact_from(
                 w,
@@ -1254,10 +1272,11 @@ impl<'a> Vehicle<'a> {
         s_c: f64,
         x: &[f64; 2 * NQ],
         hints: &mut [(f64, f64); 4],
+        active: [bool; 4],
     ) -> Result<[f64; 2 * NQ]> {
         let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
         let v: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
-        let f = self.forces_full(s_c, &q, &v, None, Some(hints))?;
+        let f = self.forces_full(s_c, &q, &v, None, Some(hints), active)?;
         let mut d = [0.0; 2 * NQ];
         for i in 0..NDOF {
             d[i] = v[i];
@@ -1353,7 +1372,7 @@ pub struct BodyState {
 
 /// Runs the coach over `layout` at the layout's speed from rest in the centred position
 /// (docs/simulation.md, "Vehicle model"): classical RK4 with steps of at most `opts.step`
-/// (`opts.flange_step` near flange contact) ending on the samples and the kinks of the
+/// (multirate sub-steps of `opts.flange_step` for the wheelsets near flange contact) ending on the samples and the kinks of the
 /// right-hand side ("Time integration and output"), one
 /// sample per `opts.sample_spacing` of running distance (the first at the start).
 pub fn simulate(
@@ -1425,7 +1444,7 @@ pub fn simulate_observed(
      -> Result<()> {
         let q: [f64; NQ] = core::array::from_fn(|i| x[i]);
         let vv: [f64; NQ] = core::array::from_fn(|i| x[NQ + i]);
-        veh.forces_full(opts.start + dist, &q, &vv, Some(contacts), None)?;
+        veh.forces_full(opts.start + dist, &q, &vv, Some(contacts), None, ALL)?;
         push_records(out, dist, dist / v, x, contacts);
         Ok(())
     };
@@ -1455,31 +1474,42 @@ pub fn simulate_observed(
                 }
                 _ => b,
             };
-            // Equal steps from `base` to the break point, of at most the flange step while a
-            // wheel is near flange contact (the state at the start of each step decides) and of
-            // at most `h_max` otherwise; where that changes, the rest is divided anew.
-            let (mut base, mut fine, mut m, mut j) = (d0, None, 1u64, 0u64);
-            while fine.is_none() || j < m {
-                let dist = base + (d1 - base) * (j as f64 / m as f64);
-                let near = h_flange < h_max && veh.near_flange(opts.start + dist, &x);
-                if fine != Some(near) {
-                    let hc = if near { h_flange } else { h_max };
-                    base = dist;
-                    fine = Some(near);
-                    m = (math::ceil((d1 - base) / (v * hc) - 1e-9) as u64).max(1);
-                    j = 0;
+            // Equal steps of at most `h_max` from `d0` to the break point. A step that starts
+            // with a wheelset near flange contact is a multirate step: that wheelset's lateral
+            // DOFs take sub-steps of at most the flange step ([`multirate_step`]).
+            let m = (math::ceil((d1 - d0) / (v * h_max) - 1e-9) as u64).max(1);
+            let hs = (d1 - d0) / (v * m as f64);
+            let n_sub = (math::ceil(hs / h_flange - 1e-9) as u64).max(1);
+            for j in 0..m {
+                let dist = d0 + (d1 - d0) * (j as f64 / m as f64);
+                let fast = if h_flange < h_max {
+                    veh.flange_mask(opts.start + dist, &x)
+                } else {
+                    [false; 4]
+                };
+                if n_sub > 1 && fast.iter().any(|&f| f) {
+                    multirate_step(
+                        &veh,
+                        opts.start + dist,
+                        dist / v,
+                        hs,
+                        n_sub,
+                        fast,
+                        &mut x,
+                        &mut hints,
+                        observe,
+                    )?;
+                } else {
+                    rk4_step(
+                        &veh,
+                        opts.start + dist,
+                        dist / v,
+                        hs,
+                        &mut x,
+                        &mut hints,
+                        observe,
+                    )?;
                 }
-                let hs = (d1 - base) / (v * m as f64);
-                rk4_step(
-                    &veh,
-                    opts.start + dist,
-                    dist / v,
-                    hs,
-                    &mut x,
-                    &mut hints,
-                    observe,
-                )?;
-                j += 1;
             }
             d0 = d1;
             if d1 == b {
@@ -1543,7 +1573,7 @@ fn rk4_step(
     observe: &mut dyn FnMut(&BodyState),
 ) -> Result<()> {
     let v = veh.layout().speed();
-    let k1 = veh.derivative(s_c, x, hints)?;
+    let k1 = veh.derivative(s_c, x, hints, ALL)?;
     observe(&BodyState {
         t,
         s: s_c,
@@ -1555,11 +1585,150 @@ fn rk4_step(
         roll_velocity: x[NQ + 14],
         lateral_acceleration: k1[NQ + 12],
     });
-    let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k1), hints)?;
-    let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k2), hints)?;
-    let k4 = veh.derivative(s_c + v * h, &axpy(x, h, &k3), hints)?;
+    let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k1), hints, ALL)?;
+    let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k2), hints, ALL)?;
+    let k4 = veh.derivative(s_c + v * h, &axpy(x, h, &k3), hints, ALL)?;
     for i in 0..2 * NQ {
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+    if x.iter().any(|e| !e.is_finite()) {
+        bail!("integration diverged at t = {t:.4} s (step {h} s too large?)");
+    }
+    Ok(())
+}
+
+/// The car-body state at the start of a step, for `observe`.
+fn body_state(t: f64, s_c: f64, x: &[f64; 2 * NQ], k1: &[f64; 2 * NQ]) -> BodyState {
+    BodyState {
+        t,
+        s: s_c,
+        lateral: x[12],
+        yaw: x[13],
+        roll: x[14],
+        lateral_velocity: x[NQ + 12],
+        yaw_velocity: x[NQ + 13],
+        roll_velocity: x[NQ + 14],
+        lateral_acceleration: k1[NQ + 12],
+    }
+}
+
+/// One multirate RK4 step of length `h` (docs/simulation.md "Time integration and output"):
+/// the **fast** DOFs — lateral position and yaw of the wheelsets with `fast[w]` (near flange
+/// contact) and, on a flexible track, their rail and track-piece lateral DOFs — take `n_sub`
+/// classical RK4 sub-steps of `h / n_sub` with only their own wheel–rail forces
+/// evaluated and the slow DOFs extrapolated from the step's start (`q + τ q̇ + τ² q̈/2`,
+/// `q̇ + τ q̈`); then the **slow** DOFs take one classical RK4 step of `h` with only the other
+/// wheelsets' wheel–rail forces evaluated and the fast DOFs taken from their sub-step
+/// trajectory at `h/2` (a sub-step end for even `n_sub`, else RK4's continuous extension in
+/// the middle sub-step) and `h`. The fastest-first order is fixed, so the result is
+/// deterministic. Hands the car-body state at the start to `observe`.
+#[allow(clippy::too_many_arguments)]
+fn multirate_step(
+    veh: &Vehicle<'_>,
+    s_c: f64,
+    t: f64,
+    h: f64,
+    n_sub: u64,
+    fast: [bool; 4],
+    x: &mut [f64; 2 * NQ],
+    hints: &mut [(f64, f64); 4],
+    observe: &mut dyn FnMut(&BodyState),
+) -> Result<()> {
+    let v = veh.layout().speed();
+    let k1 = veh.derivative(s_c, x, hints, ALL)?;
+    observe(&body_state(t, s_c, x, &k1));
+    let mut is_fast = [false; 2 * NQ];
+    for (w, _) in fast.iter().enumerate().filter(|(_, &f)| f) {
+        let mut idx = [2 * w, 2 * w + 1, usize::MAX, usize::MAX];
+        if !veh.frozen[w] {
+            idx[2] = NDOF + w;
+            idx[3] = NDOF + 4 + w;
+        }
+        for i in idx.into_iter().filter(|&i| i < NQ) {
+            is_fast[i] = true;
+            is_fast[NQ + i] = true;
+        }
+    }
+    let slow: [bool; 4] = core::array::from_fn(|w| !fast[w]);
+    let x0 = *x;
+    // The fast DOFs of `f` with the slow DOFs extrapolated to `tau`.
+    let merge = |tau: f64, f: &[f64; 2 * NQ]| -> [f64; 2 * NQ] {
+        core::array::from_fn(|i| {
+            if is_fast[i] {
+                f[i]
+            } else if i < NQ {
+                x0[i] + tau * k1[i] + 0.5 * tau * tau * k1[NQ + i]
+            } else {
+                x0[i] + tau * k1[i]
+            }
+        })
+    };
+    let hf = h / n_sub as f64;
+    let mut xf = x0;
+    let mut mid = x0;
+    for j in 0..n_sub {
+        let tau = j as f64 * hf;
+        let y0 = merge(tau, &xf);
+        let d1 = if j == 0 {
+            k1
+        } else {
+            veh.derivative(s_c + v * tau, &y0, hints, fast)?
+        };
+        let tm = tau + 0.5 * hf;
+        let d2 = veh.derivative(
+            s_c + v * tm,
+            &merge(tm, &axpy(&y0, 0.5 * hf, &d1)),
+            hints,
+            fast,
+        )?;
+        let d3 = veh.derivative(
+            s_c + v * tm,
+            &merge(tm, &axpy(&y0, 0.5 * hf, &d2)),
+            hints,
+            fast,
+        )?;
+        let te = tau + hf;
+        let d4 = veh.derivative(s_c + v * te, &merge(te, &axpy(&y0, hf, &d3)), hints, fast)?;
+        for i in 0..2 * NQ {
+            if is_fast[i] {
+                xf[i] = y0[i] + hf / 6.0 * (d1[i] + 2.0 * d2[i] + 2.0 * d3[i] + d4[i]);
+            }
+        }
+        if 2 * (j + 1) == n_sub {
+            mid = xf;
+        } else if 2 * j + 1 == n_sub {
+            // Odd `n`: the middle of this sub-step from RK4's continuous extension at θ = 1/2
+            // (weights 5/24, 1/6, 1/6, −1/24; third order, no extra evaluation).
+            for i in 0..2 * NQ {
+                if is_fast[i] {
+                    mid[i] =
+                        y0[i] + hf * (5.0 / 24.0 * d1[i] + (d2[i] + d3[i]) / 6.0 - d4[i] / 24.0);
+                }
+            }
+        }
+    }
+    let with_fast = |y: [f64; 2 * NQ], f: &[f64; 2 * NQ]| -> [f64; 2 * NQ] {
+        core::array::from_fn(|i| if is_fast[i] { f[i] } else { y[i] })
+    };
+    let k2 = veh.derivative(
+        s_c + 0.5 * v * h,
+        &with_fast(axpy(&x0, 0.5 * h, &k1), &mid),
+        hints,
+        slow,
+    )?;
+    let k3 = veh.derivative(
+        s_c + 0.5 * v * h,
+        &with_fast(axpy(&x0, 0.5 * h, &k2), &mid),
+        hints,
+        slow,
+    )?;
+    let k4 = veh.derivative(s_c + v * h, &with_fast(axpy(&x0, h, &k3), &xf), hints, slow)?;
+    for i in 0..2 * NQ {
+        x[i] = if is_fast[i] {
+            xf[i]
+        } else {
+            x0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        };
     }
     if x.iter().any(|e| !e.is_finite()) {
         bail!("integration diverged at t = {t:.4} s (step {h} s too large?)");
