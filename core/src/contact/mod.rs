@@ -875,6 +875,7 @@ impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
         side: Side,
         pose: &SidePose,
         scan: &WheelScan<C, F>,
+        edges: bool,
         out: &mut Cands,
     ) {
         out.clear();
@@ -900,6 +901,15 @@ impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
                     [s[i - 1], s[i], s[i + 1]],
                     [gap[i - 1], gap[i], gap[i + 1]],
                 )
+            } else if edges && n > 1 {
+                // A minimum at the end of the scanned points: the gap decreases toward the end
+                // of the rail (or wheel) below, where the true minimum lies between grid points.
+                let (inner, end) = if i == 0 {
+                    (s[1], s[0] - self.params.grid_step)
+                } else {
+                    (s[i - 1], s[i] + self.params.grid_step)
+                };
+                self.refine_edge(side, pose, s[i], inner, end, gap[i])
             } else {
                 Candidate {
                     s: s[i],
@@ -972,6 +982,60 @@ impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
             if fx < best.gap {
                 best = Candidate { s: x, gap: fx };
             }
+        }
+        best
+    }
+
+    /// Minimum of the gap at an end of the scanned points (`last`, with neighbour `inner` inside
+    /// and `end` the next grid point outside): the end `s_b` of the region where the wheel has
+    /// rail below it is found by bisection between `last` and `end` (if `end` still has rail
+    /// below, the scan range ended there and `last` is kept with its coarse gap), then the
+    /// minimum over `[inner, s_b]` by golden-section search on the splines. Unlike the coarse
+    /// point, its gap is continuous in the pose (the edge moves continuously with the roll).
+    fn refine_edge(
+        &self,
+        side: Side,
+        pose: &SidePose,
+        last: f64,
+        inner: f64,
+        end: f64,
+        coarse: f64,
+    ) -> Candidate {
+        let keep = Candidate {
+            s: last,
+            gap: coarse,
+        };
+        let g = |x: f64| self.gap_at(side, pose, x).map(|e| e.gap);
+        if g(end).is_some() {
+            return keep;
+        }
+        let Some(mut best_gap) = g(last) else {
+            return keep;
+        };
+        let mut best = Candidate {
+            s: last,
+            gap: best_gap,
+        };
+        let (mut a, mut b) = (last, end);
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if g(m).is_some() {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        if let Some(ge) = g(a) {
+            if ge < best_gap {
+                best_gap = ge;
+                best = Candidate { s: a, gap: ge };
+            }
+        }
+        let (lo, hi) = if inner < a { (inner, a) } else { (a, inner) };
+        let f = |x: f64| Ok::<f64, core::convert::Infallible>(g(x).unwrap_or(f64::INFINITY));
+        let Ok((x, fx)) = math::golden_min(f, lo, hi, 0.0, 60);
+        if fx < best_gap {
+            best = Candidate { s: x, gap: fx };
         }
         best
     }
@@ -1052,16 +1116,17 @@ impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
         }
         let mut roll = roll_guess;
         let mut cands: [Cands; 2] = [Cands::new(), Cands::new()];
-        let scan_both = |roll: f64, cands: &mut [Cands; 2], work: &mut ContactWork<C, F>| {
-            for (k, side) in Side::BOTH.into_iter().enumerate() {
-                let pose = self.side_pose(side, y, roll, 0.0);
-                if let (Some(sc), Some(cd)) = (work.scans.get_mut(k), cands.get_mut(k)) {
-                    self.scan(side, &pose, sc);
-                    self.candidates(side, &pose, sc, cd);
+        let scan_both =
+            |roll: f64, cands: &mut [Cands; 2], work: &mut ContactWork<C, F>, edges: bool| {
+                for (k, side) in Side::BOTH.into_iter().enumerate() {
+                    let pose = self.side_pose(side, y, roll, 0.0);
+                    if let (Some(sc), Some(cd)) = (work.scans.get_mut(k), cands.get_mut(k)) {
+                        self.scan(side, &pose, sc);
+                        self.candidates(side, &pose, sc, edges, cd);
+                    }
                 }
-            }
-        };
-        scan_both(roll, &mut cands, work);
+            };
+        scan_both(roll, &mut cands, work, false);
         let mut lifted = cands.iter().any(|c| c.is_empty());
         let mut converged = lifted;
         let mut rescans = 0u32;
@@ -1085,7 +1150,7 @@ impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
             }
             let before = [cands[0].first().map(|c| c.s), cands[1].first().map(|c| c.s)];
             // Rescan at the new roll: candidates may appear or vanish.
-            scan_both(roll, &mut cands, work);
+            scan_both(roll, &mut cands, work, false);
             rescans += 1;
             lifted = cands.iter().any(|c| c.is_empty());
             let mins = [
@@ -1108,33 +1173,66 @@ impl<'a, const N: usize, const R: usize> ContactGeometry<'a, N, R> {
         if !converged && last_residual < ROLL_ACCEPT {
             converged = true;
         }
+        if converged && !lifted {
+            // The roll iteration re-refines the candidates by Newton steps from their previous
+            // position at every trial roll, and the returned roll need not be the last one tried:
+            // a minimum at the end of the rail below a wheel (the gap still falling where the
+            // rail profile ends) can be left just past that end at the returned pose, where the
+            // gap is undefined. Such a pose is solved again by full scans.
+            converged = Side::BOTH.into_iter().zip(&cands).all(|(side, cd)| {
+                cd.first().is_some_and(|c| {
+                    self.gap_at(side, &self.side_pose(side, y, roll, 0.0), c.s)
+                        .is_some()
+                })
+            });
+        }
         if !converged {
             // Robust fallback: the candidate sets changed from scan to scan (shallow minima of a
             // measured profile appearing and vanishing with the roll). Solve
             // F(φ) = min g_L(φ) − min g_R(φ) with every evaluation a full scan (F is continuous
-            // and increasing), by bracketing and Illinois.
-            let f = |phi: f64| {
-                scan_both(phi, &mut cands, work);
-                rescans += 1;
-                match (cands[0].first(), cands[1].first()) {
-                    (Some(l), Some(r)) => Ok(l.gap - r.gap),
-                    _ => Err(ContactError::NoConvergence),
-                }
-            };
+            // and increasing), by bracketing and Illinois. If that leaves a residual, F had a
+            // step at the root: a minimum at the end of the rail below the wheel (a worn wheel
+            // overhanging a rail measured only over its head), whose unrefined grid point jumps
+            // with the roll; the second pass refines such end minima to the rail's edge, which
+            // makes F continuous ([`Self::refine_edge`]). The first pass alone is kept where it
+            // succeeds, so poses it solved are unchanged.
             let slope0 = 2.0 * self.wheelset.running_circle_half_spacing();
-            let (b, _) = increasing_root(f, roll_guess, slope0, ROLL_ACCEPT)?;
-            // The candidates must belong to the returned roll.
-            roll = b;
-            scan_both(roll, &mut cands, work);
-            lifted = cands.iter().any(|c| c.is_empty());
-            let mins = [
-                cands[0].first().map_or(f64::INFINITY, |c| c.gap),
-                cands[1].first().map_or(f64::INFINITY, |c| c.gap),
-            ];
-            // F is continuous (a minimum over s of a function continuous in (s, φ)), up to the
-            // accuracy of the sub-grid refinement on rough measured profiles.
-            if !lifted && math::abs(mins[0] - mins[1]) > FALLBACK_ACCEPT {
-                return Err(ContactError::NoConvergence);
+            let mut failed = ContactError::NoConvergence;
+            let mut solved = false;
+            for edges in [false, true] {
+                let f = |phi: f64| {
+                    scan_both(phi, &mut cands, work, edges);
+                    rescans += 1;
+                    match (cands[0].first(), cands[1].first()) {
+                        (Some(l), Some(r)) => Ok(l.gap - r.gap),
+                        _ => Err(ContactError::NoConvergence),
+                    }
+                };
+                let b = match increasing_root(f, roll_guess, slope0, ROLL_ACCEPT) {
+                    Ok((b, _)) => b,
+                    Err(e) => {
+                        failed = e;
+                        continue;
+                    }
+                };
+                // The candidates must belong to the returned roll.
+                roll = b;
+                scan_both(roll, &mut cands, work, edges);
+                lifted = cands.iter().any(|c| c.is_empty());
+                let mins = [
+                    cands[0].first().map_or(f64::INFINITY, |c| c.gap),
+                    cands[1].first().map_or(f64::INFINITY, |c| c.gap),
+                ];
+                // F is continuous (a minimum over s of a function continuous in (s, φ)), up to
+                // the accuracy of the sub-grid refinement on rough measured profiles.
+                if lifted || math::abs(mins[0] - mins[1]) <= FALLBACK_ACCEPT {
+                    solved = true;
+                    break;
+                }
+                failed = ContactError::NoConvergence;
+            }
+            if !solved {
+                return Err(failed);
             }
         }
         let mins = [
