@@ -451,8 +451,15 @@ impl<const N: usize, const M: usize, const P: usize> UpdateScratch<N, M, P> {
 /// phase's scratch in place; neither holds state across a switch (the contact workspace is
 /// scratch of each solve, the FASTSIM strips are set up per patch, the update's buffers are
 /// filled by each update). Results do not depend on it (the digests are unchanged).
+///
+/// `repr(u8)`: an explicit tag with `Solve` = 0, so that `WearWork::empty()` is all zero bits and
+/// a `static` workspace lands in `.bss`. Without it rustc may store the tag in a niche of the
+/// other variant (a `bool` of the FASTSIM strips), `Solve` becomes a non-zero byte and the
+/// whole 31 KB workspace moves to `.data` — and into flash (it overflowed the 256 KiB firmware
+/// image by 7 080 B).
 #[derive(Clone)]
 #[allow(clippy::large_enum_variant)]
+#[repr(u8)]
 enum Phase<const N: usize, const M: usize, const P: usize, const C: usize, const F: usize> {
     Solve(SolveScratch<C, F>),
     Update(UpdateScratch<N, M, P>),
