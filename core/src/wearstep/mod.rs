@@ -205,7 +205,7 @@ impl<const N: usize, const M: usize, const P: usize, const C: usize, const F: us
     /// on the stack). [`Self::init`] it before use; until then every step fails.
     pub const fn empty() -> Self {
         Self {
-            phase: Phase::Solve(SolveScratch::new()),
+            phase: Phase::Update(UpdateScratch::new()),
             side: [WearDistribution::empty(), WearDistribution::empty()],
             rate: [[0.0; M]; P],
             volume_rate: [0.0; P],
@@ -452,14 +452,13 @@ impl<const N: usize, const M: usize, const P: usize> UpdateScratch<N, M, P> {
 /// scratch of each solve, the FASTSIM strips are set up per patch, the update's buffers are
 /// filled by each update). Results do not depend on it (the digests are unchanged).
 ///
-/// `repr(u8)`: an explicit tag with `Solve` = 0, so that `WearWork::empty()` is all zero bits and
-/// a `static` workspace lands in `.bss`. Without it rustc may store the tag in a niche of the
-/// other variant (a `bool` of the FASTSIM strips), `Solve` becomes a non-zero byte and the
-/// whole 31 KB workspace moves to `.data` — and into flash (it overflowed the 256 KiB firmware
-/// image by 7 080 B).
+/// Layout: rustc stores the tag in a niche of `Update`'s scratch, so `Solve` is a non-zero byte
+/// and [`WearWork::empty`] starts in `Update` (all zero bits: a `static` workspace lands in
+/// `.bss`, not in `.data` and flash; `init`/`init_grid` switch to `Solve`). An explicit
+/// `repr(u8)` tag would also give zero bits but makes rustc build each switch's 17 KB scratch
+/// as a stack temporary (firmware peak stack 11.9 → 29.4 KB, measured).
 #[derive(Clone)]
 #[allow(clippy::large_enum_variant)]
-#[repr(u8)]
 enum Phase<const N: usize, const M: usize, const P: usize, const C: usize, const F: usize> {
     Solve(SolveScratch<C, F>),
     Update(UpdateScratch<N, M, P>),
