@@ -1027,7 +1027,11 @@ impl<const NX: usize, const NY: usize> FastsimStrips<NX, NY> {
                 let Some(sa) = self.strip_setup(j, j0, &c, set, cell) else {
                     break;
                 };
-                let pair = if j + 1 < j1 {
+                // Two strips at once only where the pair maps to packed arithmetic (x86-64,
+                // SSE2); elsewhere (Cortex-M4F) one strip at a time, which is smaller code and,
+                // lane for lane the same IEEE operations, bit-identical (the firmware digest
+                // checks host = target).
+                let pair = if cfg!(target_arch = "x86_64") && j + 1 < j1 {
                     self.strip_setup(j + 1, j0, &c, set, cell)
                 } else {
                     None
