@@ -917,27 +917,8 @@ impl<'t, const N: usize> Estimator<'t, N> {
         let mut new_wear = self.max_wear;
         let mut new_steps = self.steps;
         if sum > 0.0 && sum >= l_pred.min(limit) {
-            let params = WearStepParams {
-                distance_limit: limit.min(sum),
-                ..self.params.step
-            };
-            self.accumulate(&pending, work, &params)?;
-            let report = wearstep::apply_step(
-                core::slice::from_mut(&mut self.profile),
-                &params,
-                &mut work.wear,
-            )
-            .map_err(EstimatorError::Step)?;
+            let report = self.wear_in(&mut pending, sum, work)?;
             // (the profile is stored: nothing below can fail)
-            let l = report.distance;
-            if l < sum {
-                let f = (sum - l) / sum;
-                for p in pending.iter_mut() {
-                    *p *= f;
-                }
-            } else {
-                pending = [0.0; MAX_CURVES];
-            }
             new_l_pred = predicted(&report, self.params.step.depth_limit);
             new_wear += report.max_depth;
             new_steps = new_steps.saturating_add(1);
@@ -958,6 +939,39 @@ impl<'t, const N: usize> Estimator<'t, N> {
         Ok(event)
     }
 
+    /// One wear step of `pending` (per-curve distances, `sum` = their sum > 0) with
+    /// `distance_limit = min(params, sum)`; on success the profile is updated and `pending`
+    /// keeps what the step did not wear in (a depth-limited step scales it by the rest). The
+    /// step of [`Self::push`] and [`Self::flush`]. On `Err` the profile is unchanged.
+    fn wear_in<const M: usize, const C: usize, const F: usize, const R: usize>(
+        &mut self,
+        pending: &mut [f64; MAX_CURVES],
+        sum: f64,
+        work: &mut EstimatorWork<N, M, C, F, R>,
+    ) -> Result<StepReport, EstimatorError> {
+        let params = WearStepParams {
+            distance_limit: self.params.step.distance_limit.min(sum),
+            ..self.params.step
+        };
+        self.accumulate(pending, work, &params)?;
+        let report = wearstep::apply_step(
+            core::slice::from_mut(&mut self.profile),
+            &params,
+            &mut work.wear,
+        )
+        .map_err(EstimatorError::Step)?;
+        let l = report.distance;
+        if l < sum {
+            let f = (sum - l) / sum;
+            for p in pending.iter_mut() {
+                *p *= f;
+            }
+        } else {
+            *pending = [0.0; MAX_CURVES];
+        }
+        Ok(report)
+    }
+
     /// Wear the pending distance into the profile now: one wear step with the pending
     /// per-curve distances as weights and `distance_limit = min(params, ΣD)`, as [`push`]
     /// makes when its criterion is met, whether or not `ΣD` reached the predicted step. A
@@ -976,27 +990,7 @@ impl<'t, const N: usize> Estimator<'t, N> {
         if sum.is_nan() || sum <= 0.0 {
             return Ok(None);
         }
-        let limit = self.params.step.distance_limit;
-        let params = WearStepParams {
-            distance_limit: limit.min(sum),
-            ..self.params.step
-        };
-        self.accumulate(&pending, work, &params)?;
-        let report = wearstep::apply_step(
-            core::slice::from_mut(&mut self.profile),
-            &params,
-            &mut work.wear,
-        )
-        .map_err(EstimatorError::Step)?;
-        let l = report.distance;
-        if l < sum {
-            let f = (sum - l) / sum;
-            for p in pending.iter_mut() {
-                *p *= f;
-            }
-        } else {
-            pending = [0.0; MAX_CURVES];
-        }
+        let report = self.wear_in(&mut pending, sum, work)?;
         self.pending = pending;
         self.l_pred = Some(predicted(&report, self.params.step.depth_limit));
         self.max_wear += report.max_depth;
