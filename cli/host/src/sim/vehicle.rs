@@ -1574,17 +1574,7 @@ fn rk4_step(
 ) -> Result<()> {
     let v = veh.layout().speed();
     let k1 = veh.derivative(s_c, x, hints, ALL)?;
-    observe(&BodyState {
-        t,
-        s: s_c,
-        lateral: x[12],
-        yaw: x[13],
-        roll: x[14],
-        lateral_velocity: x[NQ + 12],
-        yaw_velocity: x[NQ + 13],
-        roll_velocity: x[NQ + 14],
-        lateral_acceleration: k1[NQ + 12],
-    });
+    observe(&body_state(t, s_c, x, &k1));
     let k2 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k1), hints, ALL)?;
     let k3 = veh.derivative(s_c + 0.5 * v * h, &axpy(x, 0.5 * h, &k2), hints, ALL)?;
     let k4 = veh.derivative(s_c + v * h, &axpy(x, h, &k3), hints, ALL)?;
