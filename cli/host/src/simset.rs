@@ -876,7 +876,8 @@ fn in_range_si(v: f64, what: &str, unit: &str, lo: f64, hi: f64, factor: f64) ->
     }
 }
 
-fn positive(v: f64, what: &str) -> Result<f64> {
+/// `v` if finite and > 0, else an error naming `what` (the set loaders' and `[rail_wear]`'s).
+pub(crate) fn positive(v: f64, what: &str) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
@@ -884,7 +885,8 @@ fn positive(v: f64, what: &str) -> Result<f64> {
     }
 }
 
-fn non_negative(v: f64, what: &str) -> Result<f64> {
+/// `v` if finite and >= 0, else an error naming `what`.
+pub(crate) fn non_negative(v: f64, what: &str) -> Result<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {

@@ -35,7 +35,7 @@ use super::run::{WEAR_BINS, WEAR_DY, WEAR_Y0};
 use crate::chart::{Chart, Plotter, Series};
 use crate::formats;
 use crate::setup::{self, CliProfile, CliRail, CAPACITY};
-use crate::simset::{SimSet, Smoothing, StepLimits};
+use crate::simset::{non_negative, positive, SimSet, Smoothing, StepLimits};
 use crate::toml_read::Doc;
 
 /// What wears (`[rail_wear] mode`, `wearcore-cli run --rail-wear`).
@@ -140,22 +140,6 @@ pub(crate) struct RawRailWear {
     max_depth_mm: Option<f64>,
     wear_smoothing_mm: Option<f64>,
     profile_smoothing_mm: Option<f64>,
-}
-
-fn positive(v: f64, what: &str) -> Result<f64> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        bail!("{what} must be a finite value > 0, got {v}")
-    }
-}
-
-fn non_negative(v: f64, what: &str) -> Result<f64> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        bail!("{what} must be a finite value >= 0, got {v}")
-    }
 }
 
 /// Validates `[rail_wear]` (absent: mode `wheel` with the defaults); `curves` are the set's
