@@ -224,28 +224,55 @@ pub fn sensor_log(layout: &TrackLayout, p: &SensorLogParams) -> Result<Vec<Logge
             * (layout.uncompensated_lateral_acceleration(s + l)
                 + layout.uncompensated_lateral_acceleration(s - l));
         let ay = (1.0 + p.roll_coefficient) * au;
-        let ax = -p.braking;
-        let e = &p.errors;
-        let speed = e.speed.apply(v, &mut rng).max(0.0);
-        let sample = SensorSample {
-            speed,
-            pulses: 0,
-            yaw_rate: e.yaw_rate.apply(yaw, &mut rng),
-            lateral_acceleration: e.lateral.apply(ay, &mut rng),
-            longitudinal_acceleration: e.longitudinal.apply(ax, &mut rng),
-            lubricated: p.lubricated,
-        };
-        out.push(LoggedSample {
-            sample,
-            t,
-            s,
-            true_speed: v,
-            true_curvature: layout.curvature(s),
-            true_cant: layout.cant(s),
-            true_braking: p.braking,
-        });
+        out.push(
+            Truth {
+                t,
+                s,
+                speed: v,
+                yaw_rate: yaw,
+                lateral: ay,
+                braking: p.braking,
+                lubricated: p.lubricated,
+            }
+            .logged(layout, &p.errors, &mut rng),
+        );
     }
     Ok(out)
+}
+
+/// What a unit's sensors would read without errors at one sample (both generators).
+struct Truth {
+    t: f64,
+    s: f64,
+    speed: f64,
+    yaw_rate: f64,
+    lateral: f64,
+    braking: f64,
+    lubricated: u8,
+}
+
+impl Truth {
+    /// The sample through `errors` (the generator's draws in the order speed, yaw rate,
+    /// lateral, longitudinal), with the layout's true curvature and cant at `s`.
+    fn logged(self, layout: &TrackLayout, e: &SensorErrors, rng: &mut SplitMix64) -> LoggedSample {
+        let sample = SensorSample {
+            speed: e.speed.apply(self.speed, rng).max(0.0),
+            pulses: 0,
+            yaw_rate: e.yaw_rate.apply(self.yaw_rate, rng),
+            lateral_acceleration: e.lateral.apply(self.lateral, rng),
+            longitudinal_acceleration: e.longitudinal.apply(-self.braking, rng),
+            lubricated: self.lubricated,
+        };
+        LoggedSample {
+            sample,
+            t: self.t,
+            s: self.s,
+            true_speed: self.speed,
+            true_curvature: layout.curvature(self.s),
+            true_cant: layout.cant(self.s),
+            true_braking: self.braking,
+        }
+    }
 }
 
 /// Quasi-static car-body roll coefficient `k` of the built-in coach model
@@ -360,25 +387,18 @@ pub fn body_sensor_log(
                 + GRAVITY * lerp(a.roll, b.roll);
             (s, yaw, ay)
         };
-        let e = &p.errors;
-        let speed = e.speed.apply(v, &mut rng).max(0.0);
-        let sample = SensorSample {
-            speed,
-            pulses: 0,
-            yaw_rate: e.yaw_rate.apply(yaw, &mut rng),
-            lateral_acceleration: e.lateral.apply(ay, &mut rng),
-            longitudinal_acceleration: e.longitudinal.apply(-p.braking, &mut rng),
-            lubricated: p.lubricated,
-        };
-        out.push(LoggedSample {
-            sample,
-            t,
-            s,
-            true_speed: v,
-            true_curvature: layout.curvature(s),
-            true_cant: layout.cant(s),
-            true_braking: p.braking,
-        });
+        out.push(
+            Truth {
+                t,
+                s,
+                speed: v,
+                yaw_rate: yaw,
+                lateral: ay,
+                braking: p.braking,
+                lubricated: p.lubricated,
+            }
+            .logged(layout, &p.errors, &mut rng),
+        );
     }
     Ok(out)
 }
