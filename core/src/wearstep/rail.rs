@@ -41,7 +41,7 @@ use crate::math;
 use crate::profile::spline::{self, SmoothingWork};
 use crate::profile::Profile;
 use crate::table::records::WheelRecord;
-use crate::wear::{ElementSink, ElementWear, WearDistribution, WearMap};
+use crate::wear::{ElementSink, ElementWear, WearDistribution, WearGrid, WearMap};
 
 /// Accumulated rail wear of one rail (type curve, side) over the curve's stored samples.
 #[derive(Debug, Clone, PartialEq)]
@@ -373,8 +373,8 @@ pub struct RailWork<const N: usize, const M: usize> {
     prof: Profile<N>,
     flipped: Profile<N>,
     scaled: [f64; M],
-    y0: f64,
-    dy: f64,
+    /// The uniform wear grid (`WearGrid::EMPTY` until [`Self::init`]).
+    grid: WearGrid,
 }
 
 impl<const N: usize, const M: usize> RailWork<N, M> {
@@ -392,8 +392,7 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
             prof: Profile::empty(crate::profile::ProfileKind::Rail),
             flipped: Profile::empty(crate::profile::ProfileKind::Rail),
             scaled: [0.0; M],
-            y0: 0.0,
-            dy: 0.0,
+            grid: WearGrid::EMPTY,
         }
     }
 
@@ -402,17 +401,22 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
         if M < 4 || M > N || !(y0.is_finite() && dy.is_finite() && dy > 0.0) {
             return Err(WearStepError::InvalidGrid);
         }
+        let grid = WearGrid::uniform(y0, dy, M).ok_or(WearStepError::InvalidGrid)?;
         for (k, v) in self.x.iter_mut().enumerate() {
-            *v = y0 + (k as f64 + 0.5) * dy;
+            *v = grid.centre(k);
         }
-        self.y0 = y0;
-        self.dy = dy;
+        self.grid = grid;
         Ok(())
     }
 
     /// The grid `(y0, dy)`.
     pub fn grid(&self) -> (f64, f64) {
-        (self.y0, self.dy)
+        (self.grid.start(), self.dy())
+    }
+
+    /// The bin width (0 before [`Self::init`]).
+    fn dy(&self) -> f64 {
+        self.grid.width(0)
     }
 
     /// The rail's wear rate `out` (normal depth per metre of the simulated vehicle's running,
@@ -438,9 +442,10 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
             return Err(WearStepError::InvalidGrid);
         }
         // the raw density in `fz` (N ≥ M), the smoothed one in `out`
+        let dy = self.dy();
         let raw = self.fz.get_mut(..M).ok_or(WearStepError::InvalidGrid)?;
         for (k, v) in raw.iter_mut().enumerate() {
-            *v = acc.volume_per_passage(k) * passages / self.dy;
+            *v = acc.volume_per_passage(k) * passages / dy;
         }
         let raw = self.fz.get(..M).ok_or(WearStepError::InvalidGrid)?;
         if wavelength > 0.0 {
@@ -515,8 +520,11 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
                 .fill_from_slices(rail.kind(), py, pz)
                 .map_err(bad)?;
         }
-        let grid = crate::wear::WearGrid::uniform(self.y0, self.dy, M)
-            .ok_or(WearStepError::InvalidGrid)?;
+        if self.grid.bins() != M {
+            return Err(WearStepError::InvalidGrid); // not initialised
+        }
+        let grid = self.grid;
+        let dy = self.dy();
         // The area the update removes is `∫ d ds` on the knots (linear interpolation of the
         // bins, chords); the wear's is `Σ d_k dy √(1 + z'(y_k)²)` on the bins. Where the slope
         // changes by 10 within a bin (a new R13 gauge corner running into the 1:20 face) the two
@@ -526,7 +534,7 @@ impl<const N: usize, const M: usize> RailWork<N, M> {
         for (d, x) in depth.iter().zip(self.x.iter()) {
             if *d > 0.0 {
                 if let Some(s) = rail.slope(*x) {
-                    bins += d * self.dy * math::sqrt(1.0 + s * s);
+                    bins += d * dy * math::sqrt(1.0 + s * s);
                 }
             }
         }
